@@ -1,0 +1,176 @@
+"""The ``lunge-ocp`` command line.
+
+Exit status: 0 success; 2 bad input (a problem file, an override, an
+argument), with one line on stderr naming the file, the field, the value and
+what was expected; 3 a solver that did not converge or an infeasible
+problem (its output folder is still written, with the status); 1 anything
+else (a bug: please report it with the traceback).
+
+Each subcommand is a small function here or in the module that owns it
+(``ocp.commands``, ``sweep.commands``): adding one is adding an entry to
+:data:`COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .problem import ProblemError
+
+__all__ = ["main", "EXIT_OK", "EXIT_BAD_INPUT", "EXIT_NOT_CONVERGED", "add_problem_arguments"]
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_BAD_INPUT = 2
+EXIT_NOT_CONVERGED = 3
+
+
+class UsageError(Exception):
+    """A bad command-line argument (exit status 2)."""
+
+
+def add_problem_arguments(parser: argparse.ArgumentParser) -> None:
+    """``FILE`` and the repeatable ``--set PATH=VALUE`` shared by every command on a problem."""
+    parser.add_argument("file", type=Path, help="problem file (YAML)")
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE",
+        help="override a field by its dotted path, e.g. --set wall_force.opening_gain=0.3 "
+        "(repeatable; validated like the file)",
+    )  # fmt: skip
+
+
+# --------------------------------------------------------------------------
+# simulate / validate / reproduce
+# --------------------------------------------------------------------------
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .api import simulate
+    from .problem import load_problem
+
+    overrides = list(args.overrides)
+    if args.dt is not None:
+        if not args.dt > 0:
+            raise UsageError(f"--dt = {args.dt}: expected a time step > 0 s")
+        overrides.append(f"numerics.dt_s={args.dt!r}")
+    problem = load_problem(args.file, overrides)
+    out = args.out if args.out is not None else Path("out") / args.file.stem
+    result = simulate(problem)
+    result.save(out, figures=not args.no_figures)
+    s = result.summary()
+    print(
+        f"{problem.name}: {s['termination']} at t = {s['t_end_s']:.2f} s, "
+        f"L = {s['L_end_m']:.2f} m, Mw = {s['Mw_end_kg']:.0f} kg, "
+        f"Vc = {s['Vc_end_m_s']:.3f} m/s, Vw = {s['Vw_end_m_s']:.3f} m/s -> {out}"
+    )
+    return EXIT_OK
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    loader = _problem_loader(args.file)
+    problem = loader(args.file, args.overrides)
+    print(f"{args.file}: valid ({type(problem).__name__} '{getattr(problem, 'name', '')}')")
+    return EXIT_OK
+
+
+def _problem_loader(path: Path) -> Callable[..., object]:
+    """The loader for a file's kind: optimal-control files declare an ``ocp`` section."""
+    from .problem import load_problem, load_raw
+
+    try:
+        raw = load_raw(path)
+    except ProblemError:
+        return load_problem
+    if "ocp" in raw:
+        try:
+            from .ocp.declaration import load_ocp_problem
+        except ImportError:  # pragma: no cover - the OCP layer ships with the package
+            return load_problem
+        return load_ocp_problem
+    if "sweep" in raw:
+        try:
+            from .sweep.design import load_sweep
+        except ImportError:  # pragma: no cover
+            return load_problem
+        return load_sweep
+    return load_problem
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    report = reproduce(args.problems, args.out, progress=not args.quiet)
+    print(
+        f"{report.n_within}/{report.n_checked} reported numbers within tolerance "
+        f"({report.n_runs} runs) -> {args.out / 'REPORT.md'}"
+    )
+    return EXIT_OK
+
+
+def _build_core(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="forward-simulate one problem file (Euler–Cromer)")
+    add_problem_arguments(p)
+    p.add_argument("--out", type=Path, default=None, help="output folder (default out/STEM)")
+    p.add_argument("--dt", type=float, default=None, help="time step in s (numerics.dt_s)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser("validate", help="check a problem file and say what is wrong")
+    add_problem_arguments(p)
+    p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("reproduce", help="run every paper run and write REPORT.md")
+    p.add_argument("--out", type=Path, default=Path("results/potvin2009"))
+    p.add_argument("--problems", type=Path, default=Path("problems/potvin2009"))
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_cmd_reproduce)
+
+
+#: Subcommands that live in other modules: module path → function adding their parsers.
+EXTENSIONS: tuple[str, ...] = ("lunge_ocp.ocp.commands", "lunge_ocp.sweep.commands")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lunge-ocp",
+        description="Rorqual lunge-feeding with the BLFm of Potvin et al. (2009): "
+        "simulate, reproduce the paper, solve optimal lunges, run sensitivity studies.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    _build_core(sub)
+    for name in EXTENSIONS:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and name.startswith(exc.name):
+                continue  # that layer is not installed in this checkout
+            raise
+        module.add_commands(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed one line of usage error
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    try:
+        return int(args.func(args))
+    except ProblemError as exc:
+        print(f"lunge-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except UsageError as exc:
+        print(f"lunge-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("lunge-ocp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

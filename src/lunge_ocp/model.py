@@ -1,0 +1,226 @@
+"""The equations of motion of the BLFm, written once (Potvin et al. 2009, eq. 3.1–3.2, A1–A3).
+
+:func:`engulfment_dynamics` and :func:`pre_engulfment_dynamics` return the
+two equations of motion as *mass × acceleration = force* pairs,
+
+    m_whale · dVc/dt = f_whale,        m_water · dVw/dt = f_water,
+    dMw/dt = inflow,                    dL/dt = Vc − Vw,
+
+never divided out.  The Euler–Cromer simulator divides (it only ever does so
+with a positive mass, checked), while the collocation keeps the implicit form
+``Mw·dVw/dt = F_BC − F_ww − Vw ρw Ac (Vc − Vw)``, which stays regular at
+``Mw = 0``.  Both evaluate these functions — numerically with
+:data:`~lunge_ocp.ops.NUMPY`, symbolically with :data:`~lunge_ocp.ops.CASADI`.
+
+:class:`BLFmParameters` carries every number the physics needs.  Nothing here
+knows the reference fin whale: its numbers come from the problem files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Callable
+
+from .forces import WallForceContext, drag_area, shape_drag, wall_force, water_drag
+from .morphology import MouthArea, cavity_radius, gape_angle_rad
+from .ops import NUMPY, Ops
+
+__all__ = [
+    "BLFmParameters",
+    "Dynamics",
+    "engulfment_dynamics",
+    "pre_engulfment_dynamics",
+    "wall_force_at",
+    "total_drag_coefficient",
+    "ventral_anterior_length",
+    "overdraining_thresholds",
+]
+
+
+@dataclass(frozen=True)
+class BLFmParameters:
+    """Every input of the physics, in SI units.
+
+    Numeric fields may be floats, numpy arrays (one value per run of a batch)
+    or CasADi symbols (free design parameters of an optimal-control problem).
+    """
+
+    mouth: MouthArea
+    Mc: Any  # mass of the empty whale, kg
+    rho: Any  # water density, kg/m^3
+    frontal_area: Any  # Ac1, body frontal area, m^2
+    skull_width: Any  # w, m
+    jaw_length: Any  # Ljaw, m (only for L_ventral)
+    L_fill: Any  # L_long_max − L_palate, m
+    L_ventral_max: Any  # m, math.inf when the criterion is off
+    CD1: Any
+    CD2: Any
+    CD34: Any
+    CDww: Any
+    wall_law: str
+    gain_opening: Any
+    gain_closing: Any
+    thrust_opening: Any  # T + Fext while opening, N
+    thrust_closing: Any  # T + Fext while closing, N
+    pre_duration: float  # s; 0 when the run has no pre-engulfment phase
+    pre_thrust_starts: tuple[float, ...] = (0.0,)  # s from the start of stage 1
+    pre_thrust_values: tuple[Any, ...] = (0.0,)  # N
+    engulfment: bool = True  # False: a stage-1-only run (it ends at mouth opening)
+    Vc0: Any = 3.0  # speed at the start of the run, m/s
+    buffer_mass: Any = 0.0  # kg captured at Vw = 0 just before opening (§4.3)
+    ejection_area_fraction: Any = 0.40  # stage 4.2 threshold on Ac/Amax
+    ejection_below: bool = True  # [reading] stage 4.2 when Ac < fraction·Amax
+    cavity_shape: str = "half_circle"  # profile used for L_ventral
+    gape_coeffs_deg: tuple[float, ...] = field(default=(0.0,))
+    #: Optional time-varying inputs ``f(t, ops)`` (``t`` from mouth opening) that
+    #: replace the per-stage constants during engulfment: how an optimal
+    #: control is replayed in the simulator.  ``gain_schedule`` feeds the wall
+    #: law (for the ``constant`` law the gain is ``F_BC`` itself, in N).
+    thrust_schedule: Callable[[Any, Ops], Any] | None = None
+    gain_schedule: Callable[[Any, Ops], Any] | None = None
+
+    @property
+    def A_max(self) -> float:
+        return self.mouth.A_max
+
+    @property
+    def t_max(self) -> float:
+        return self.mouth.t_max
+
+    @property
+    def t_close(self) -> float:
+        return self.mouth.t_close
+
+    def with_values(self, **changes: Any) -> "BLFmParameters":
+        return replace(self, **changes)
+
+    @classmethod
+    def numeric_fields(cls) -> list[str]:
+        """Names of the fields a batch or a sensitivity study may vary."""
+        skip = {
+            "mouth",
+            "wall_law",
+            "pre_duration",
+            "pre_thrust_starts",
+            "engulfment",
+            "ejection_below",
+            "cavity_shape",
+            "gape_coeffs_deg",
+            "thrust_schedule",
+            "gain_schedule",
+        }
+        return [f.name for f in fields(cls) if f.name not in skip]
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """One evaluation of the equations of motion."""
+
+    m_whale: Any  # kg, multiplies dVc/dt
+    f_whale: Any  # N
+    m_water: Any  # kg, multiplies dVw/dt
+    f_water: Any  # N
+    inflow: Any  # dMw/dt, kg/s (eq. A3)
+    F_SD: Any  # shape drag, N
+    F_ww: Any  # water-to-water drag, N
+    F_BC: Any  # wall force = engulfment drag, N
+    thrust: Any  # T + Fext, N
+
+
+def wall_force_at(p: BLFmParameters, gain: Any, area: Any, Vc: Any, Vw: Any, Mw: Any,
+                  ops: Ops = NUMPY) -> Any:
+    """``F_BC`` of the problem's wall-force law with the given gain (§2.5)."""
+    ctx = WallForceContext(area=area, Vc=Vc, Vw=Vw, Mw=Mw, rho=p.rho, skull_width=p.skull_width)
+    return wall_force(p.wall_law, gain, ctx, ops)
+
+
+def engulfment_dynamics(
+    p: BLFmParameters,
+    area: Any,
+    opening: Any,
+    partial_ejection: Any,
+    Vc: Any,
+    Vw: Any,
+    Mw: Any,
+    L: Any,
+    thrust: Any,
+    F_BC: Any,
+    ops: Ops = NUMPY,
+) -> Dynamics:
+    """Stages 2, 3, 4.1 (eq. 3.1, 3.2, A3) and 4.2 (eq. A1, A2).
+
+    ``opening`` selects the drag area of stage 2 (else stages 3–4);
+    ``partial_ejection`` selects stage 4.2, in which the water ventral to the
+    mandible moves with the whale and only the column ``ρw Ac L`` moves on its
+    own.
+    """
+    inflow = p.rho * area * (Vc - Vw)  # eq. A3
+    cs = drag_area(
+        "engulfment", area, p.A_max, p.frontal_area, p.CD1, p.CD2, p.CD34, ops, opening=opening
+    )
+    F_SD = shape_drag(p.rho, cs, Vc, ops)  # eq. 3.3–3.6
+    F_ww = water_drag(p.rho, p.CDww, area, Vc, Vw, ops)  # eq. 3.9–3.10
+    column = p.rho * area * L
+    m_whale = ops.where(partial_ejection, p.Mc + Mw - column, p.Mc * 1.0)  # eq. 3.1 / A1
+    m_water = ops.where(partial_ejection, column, Mw * 1.0)  # eq. 3.2 / A2
+    f_whale = thrust - F_BC - F_SD
+    # Second term: momentum of the mass that enters at rest, d(Mw Vw)/dt = F_BC − F_ww.
+    f_water = F_BC - F_ww - Vw * inflow
+    return Dynamics(m_whale, f_whale, m_water, f_water, inflow, F_SD, F_ww, F_BC, thrust)
+
+
+def pre_engulfment_dynamics(p: BLFmParameters, Vc: Any, thrust: Any, ops: Ops = NUMPY) -> Dynamics:
+    """Stage 1, mouth shut: ``Mc dVc/dt = (T + Fext) − F_SD`` with ``C S = CD1·Ac1``."""
+    cs = drag_area("pre", 0.0, p.A_max, p.frontal_area, p.CD1, p.CD2, p.CD34, ops)
+    F_SD = shape_drag(p.rho, cs, Vc, ops)
+    zero = 0.0 * Vc
+    return Dynamics(p.Mc * 1.0, thrust - F_SD, p.Mc * 1.0, zero, zero, F_SD, zero, zero, thrust)
+
+
+def total_drag_coefficient(
+    p: BLFmParameters, F_SD: Any, F_BC: Any, area: Any, Vc: Any, stage: Any, ops: Ops = NUMPY
+) -> Any:
+    """``C_total = (F_SD + F_ED) / ((A + Ac1) ½ ρw Vc²)`` (eq. 3.7–3.8).
+
+    ``A`` is ``Ac(t)`` in stage 2, ``Amax`` after it and 0 in stage 1.
+    """
+    ref_area = ops.where(stage == 1, 0.0, ops.where(stage == 2, area, p.A_max)) + p.frontal_area
+    q = 0.5 * p.rho * Vc * Vc
+    denom = ref_area * q
+    return ops.where(denom > 0, (F_SD + F_BC) / ops.where(denom > 0, denom, 1.0), 0.0)
+
+
+def ventral_anterior_length(
+    p: BLFmParameters, t: Any, opening: Any, L: Any, L_at_tmax: Any, ops: Ops = NUMPY
+) -> Any:
+    """Straight part of the ventral outline, mandible tip to maximum opening (eq. A4).
+
+    While opening ``D = Ljaw cos θ``; after ``t_max`` ``sqrt(D² + H²)`` with
+    ``H = Rmax − Ljaw sin θ`` and ``D = L(t) − L(t_max) + Ljaw cos θ``.
+    """
+    theta = gape_angle_rad(t, p.gape_coeffs_deg)
+    r_max = cavity_radius(p.A_max, p.cavity_shape, p.skull_width, ops)
+    d_open = p.jaw_length * ops.cos(theta)
+    d_close = L - L_at_tmax + d_open
+    h = r_max - p.jaw_length * ops.sin(theta)
+    return ops.where(opening, ops.fabs(d_open), ops.sqrt(d_close * d_close + h * h))
+
+
+def overdraining_thresholds(
+    area_t2: float, Vc_t1: float, dt: float, skull_width: float, rho: float, buffer_mass: float = 0.0
+) -> dict[str, float]:
+    """Over-draining thresholds at the first step, ``t1 = 0``, ``t2 = dt`` (§4.3, appendix A.3).
+
+    Returns ``F_BC_N`` (eq. 4.1), ``k_DP`` (eq. 4.2, or its buffer form after
+    eq. 4.3 when ``buffer_mass > 0``), ``k_S1_s2`` (eq. 4.4) and ``k_S2_s2`` (eq. 4.5).
+    """
+    k_dp = 2.0
+    if buffer_mass > 0:
+        k_dp = 2.0 * buffer_mass / (rho * area_t2 * Vc_t1 * dt)
+    return {
+        "F_BC_N": rho * area_t2 * Vc_t1**2,
+        "k_DP": k_dp,
+        "k_S1_s2": Vc_t1 / (math.sqrt(2.0 * area_t2 / math.pi) * dt),
+        "k_S2_s2": math.pi * skull_width * Vc_t1 / (4.0 * area_t2 * dt),
+    }

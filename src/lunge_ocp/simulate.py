@@ -1,0 +1,353 @@
+"""Euler–Cromer forward simulation of the BLFm (Potvin et al. 2009, appendix A.1, §4.1).
+
+One step from ``t`` to ``t + dt`` (BLFM.md §6):
+
+1. stage from ``t + dt`` (area ``a = Ac(t + dt)``; opening while ``t + dt ≤ t_max``);
+2. the water meter first, ``Mw += ρw a (Vc − Vw) dt`` (eq. A3, A7) — ``Mw ≤ 0``
+   ends the run as ``overdrained``;
+3. forces from ``Vc, Vw`` at ``t``, ``a`` and the updated ``Mw``.  [reading]
+   The wall force sees the updated meter: this is how appendix A.3 writes
+   the second step (``Mw(0 + dt) a_w(0 + dt) ≈ F_BC(t2)``) and what makes
+   eq. 4.4–4.5 the shove laws' over-draining thresholds;
+4. accelerations from :func:`~lunge_ocp.model.engulfment_dynamics`;
+5. ``Vc += ac dt``, ``Vw += aw dt``, then ``Xc += Vc dt``, ``Xw += Vw dt`` with the
+   new speeds;
+6. work of each force over the whale's displacement ``Xc(t+dt) − Xc(t)``;
+7. termination tests (BLFM.md §5).
+
+Every run of a batch is advanced together (numpy arrays of shape ``(n,)``);
+a single simulation is a batch of one.  The step is written against an
+:class:`~lunge_ocp.ops.Ops` back-end so that it can also be traced
+symbolically by CasADi.  A run that stops keeps its last state; the step that
+would have divided by a vanishing mass (stage 4.2 at closure) or left the
+model is never applied, so no NaN or inf is ever produced.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+
+from .forces import piecewise_constant
+from .model import (
+    BLFmParameters,
+    engulfment_dynamics,
+    pre_engulfment_dynamics,
+    total_drag_coefficient,
+    ventral_anterior_length,
+    wall_force_at,
+)
+from .morphology import cavity_radius
+from .ops import NUMPY, Ops
+
+__all__ = ["Termination", "STAGE_CODES", "StepState", "euler_cromer_step", "integrate"]
+
+#: Relative slack in time comparisons, so that accumulated round-off in
+#: ``t0 + k·dt`` never moves a stage boundary by a step.
+_TIME_EPS = 1e-9
+
+
+class Termination(IntEnum):
+    """Why a run ended (BLFM.md §5)."""
+
+    running = 0
+    end_time = 1  # stage-1 run reached its prescribed duration
+    full = 2  # L ≥ L_fill: maximum inflation
+    closed = 3  # t ≥ t_close: mouth closure
+    overdrained = 4  # Mw ≤ 0
+    ventral_limit = 5  # L_ventral ≥ L_ventral_max
+    singular = 6  # the model cannot be continued (vanishing moving mass, non-finite state)
+
+
+#: Stage labels; 41 and 42 stand for 4.1 and 4.2.
+STAGE_CODES = {1: "1", 2: "2", 3: "3", 41: "4.1", 42: "4.2"}
+
+STATE_NAMES = (
+    "k",  # step counter
+    "Vc", "Vw", "Xc", "Xw", "Mw", "Mw_max",
+    "W_thrust", "W_sd", "W_ed",
+    "S_post", "L_tmax", "R_prev", "L_ventral",
+    "stage", "status",
+)  # fmt: skip
+
+
+@dataclass
+class StepState:
+    """The state of every run of a batch (each attribute an array or a symbol)."""
+
+    k: Any
+    Vc: Any
+    Vw: Any
+    Xc: Any
+    Xw: Any
+    Mw: Any
+    Mw_max: Any
+    W_thrust: Any
+    W_sd: Any
+    W_ed: Any
+    S_post: Any
+    L_tmax: Any
+    R_prev: Any
+    L_ventral: Any
+    stage: Any
+    status: Any
+
+    def as_dict(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in STATE_NAMES}
+
+
+def initial_state(p: BLFmParameters, n: int) -> StepState:
+    """State at the start of the run: mouth opening, or the start of stage 1."""
+    ones = np.ones(n)
+    zeros = np.zeros(n)
+    vc0 = np.broadcast_to(np.asarray(p.Vc0, float), (n,)) * ones
+    buffer = np.broadcast_to(np.asarray(p.buffer_mass, float), (n,)) * ones
+    mw0 = zeros if p.pre_duration > 0 else buffer
+    return StepState(
+        k=zeros.copy(), Vc=vc0, Vw=zeros.copy(), Xc=zeros.copy(), Xw=zeros.copy(),
+        Mw=mw0, Mw_max=mw0.copy(), W_thrust=zeros.copy(), W_sd=zeros.copy(), W_ed=zeros.copy(),
+        S_post=zeros.copy(), L_tmax=zeros.copy(), R_prev=zeros.copy(), L_ventral=zeros.copy(),
+        stage=ones * (1 if p.pre_duration > 0 else 2), status=zeros.copy(),
+    )  # fmt: skip
+
+
+def euler_cromer_step(
+    p: BLFmParameters, s: StepState, dt: Any, ops: Ops = NUMPY, work_new_displacement: bool = True
+) -> tuple[StepState, dict[str, Any]]:
+    """Advance every running run by one step; return the new state and the step's forces.
+
+    ``t`` is measured from mouth opening (negative during stage 1).
+    ``work_new_displacement`` chooses the displacement used for the works
+    (``Vc(t+dt)·dt``, the Euler–Cromer one, or ``Vc(t)·dt``; BLFM.md §6).
+    """
+    w = ops.where
+    eps = _TIME_EPS * dt
+    t0 = -p.pre_duration
+    t = t0 + s.k * dt
+    t1 = t0 + (s.k + 1.0) * dt
+    active = s.status == 0
+
+    # 1. Stage from t + dt.
+    pre = t1 <= eps if p.pre_duration > 0 else False
+    a = w(pre, 0.0, p.mouth(t1, ops))
+    opening = t1 <= p.t_max + eps
+    ejecting = ops.logical_and(ops.logical_not(opening), s.Vw > s.Vc)
+    threshold = p.ejection_area_fraction * p.A_max
+    small_mouth = (a < threshold) if p.ejection_below else (a > threshold)
+    partial = ops.logical_and(ejecting, small_mouth)
+    stage = w(pre, 1, w(opening, 2, w(partial, 42, w(ejecting, 41, 3))))
+
+    # 2. Water meter first; the buffer is captured just before opening.
+    mw_start = w(t <= eps, p.buffer_mass, s.Mw) if p.pre_duration > 0 else s.Mw
+    L = s.Xc - s.Xw
+    mw1 = w(pre, s.Mw, mw_start + p.rho * a * (s.Vc - s.Vw) * dt)
+
+    # 3. Forces.
+    if p.gain_schedule is not None:
+        gain = p.gain_schedule(t1, ops)
+    else:
+        gain = w(opening, p.gain_opening, p.gain_closing)
+    F_BC = w(pre, 0.0, wall_force_at(p, gain, a, s.Vc, s.Vw, mw1, ops))
+    thrust_pre = piecewise_constant(t1 - t0, p.pre_thrust_starts, p.pre_thrust_values, ops)
+    if p.thrust_schedule is not None:
+        thrust_eng = p.thrust_schedule(t1, ops)
+    else:
+        thrust_eng = w(opening, p.thrust_opening, p.thrust_closing)
+    thrust = w(pre, thrust_pre, thrust_eng)
+
+    # 4. Accelerations.
+    eng = engulfment_dynamics(p, a, opening, partial, s.Vc, s.Vw, mw1, L, thrust, F_BC, ops)
+    dyn1 = pre_engulfment_dynamics(p, s.Vc, thrust, ops)
+    m_water_ok = eng.m_water > 0
+    m_whale_ok = eng.m_whale > 0
+    ac = w(pre, dyn1.f_whale / p.Mc, eng.f_whale / w(m_whale_ok, eng.m_whale, 1.0))
+    aw = w(pre, 0.0, eng.f_water / w(m_water_ok, eng.m_water, 1.0))
+    F_SD = w(pre, dyn1.F_SD, eng.F_SD)
+    F_ww = w(pre, 0.0, eng.F_ww)
+
+    # 5. Euler–Cromer update.
+    vc1 = s.Vc + ac * dt
+    vw1 = s.Vw + aw * dt
+    xc1 = s.Xc + vc1 * dt
+    xw1 = s.Xw + vw1 * dt
+    L1 = xc1 - xw1
+
+    # 6. Works over the whale's displacement.
+    dx = (xc1 - s.Xc) if work_new_displacement else s.Vc * dt
+    wt1 = s.W_thrust + thrust * dx
+    wsd1 = s.W_sd + F_SD * dx
+    wed1 = s.W_ed + F_BC * dx
+
+    # Ventral outline (eq. A4): arc of the slugs up to t_max plus the straight part.
+    r1 = cavity_radius(a, p.cavity_shape, p.skull_width, ops)
+    grow = ops.logical_and(ops.logical_not(pre), opening)
+    dr = r1 - w(t <= eps, 0.0, s.R_prev)
+    arc = ops.sqrt(dr * dr + ((vc1 - vw1) * dt) ** 2)
+    s_post1 = s.S_post + w(grow, arc, 0.0)
+    l_tmax1 = w(grow, L1, s.L_tmax)
+    l_ventral1 = w(pre, 0.0, s_post1 + ventral_anterior_length(p, t1, opening, L1, l_tmax1, ops))
+
+    # 7. Termination.  Tests that forbid the step come first: the step is not applied.
+    finite = _all_finite(ops, vc1, vw1, xc1, xw1, wt1, wsd1, wed1, l_ventral1)
+    closed_now = ops.logical_and(ops.logical_not(pre), t1 >= p.t_close - eps)
+    overdrained = ops.logical_and(ops.logical_not(pre), mw1 <= 0)
+    singular = ops.logical_or(
+        ops.logical_not(finite),
+        ops.logical_and(ops.logical_not(pre),
+                        ops.logical_or(ops.logical_not(m_water_ok), ops.logical_not(m_whale_ok))),
+    )  # fmt: skip
+    full = ops.logical_and(ops.logical_not(pre), L1 >= p.L_fill)
+    ventral = ops.logical_and(ops.logical_not(pre), l_ventral1 >= p.L_ventral_max)
+    # A stage-1-only run ends at the moment the mouth would open.
+    end_time = False if p.engulfment else (t1 >= -eps)
+
+    reject = ops.logical_or(ops.logical_or(closed_now, overdrained), singular)
+    reason_before = w(closed_now, int(Termination.closed),
+                      w(overdrained, int(Termination.overdrained), int(Termination.singular)))
+    reason_after = w(full, int(Termination.full),
+                     w(ventral, int(Termination.ventral_limit),
+                       w(end_time, int(Termination.end_time), 0)))  # fmt: skip
+    status1 = w(active, w(reject, reason_before, reason_after), s.status)
+    apply = ops.logical_and(active, ops.logical_not(reject))
+
+    def keep(new: Any, old: Any) -> Any:
+        return w(apply, new, old)
+
+    new = StepState(
+        k=keep(s.k + 1.0, s.k),
+        Vc=keep(vc1, s.Vc), Vw=keep(vw1, s.Vw), Xc=keep(xc1, s.Xc), Xw=keep(xw1, s.Xw),
+        Mw=keep(mw1, s.Mw), Mw_max=keep(ops.fmax(s.Mw_max, mw1), s.Mw_max),
+        W_thrust=keep(wt1, s.W_thrust), W_sd=keep(wsd1, s.W_sd), W_ed=keep(wed1, s.W_ed),
+        S_post=keep(s_post1, s.S_post), L_tmax=keep(l_tmax1, s.L_tmax),
+        R_prev=keep(r1, s.R_prev), L_ventral=keep(l_ventral1, s.L_ventral),
+        stage=keep(stage, s.stage), status=status1,
+    )  # fmt: skip
+    diag = {
+        "applied": apply,
+        "t": t1,
+        "stage": stage,
+        "Ac": a,
+        "F_BC": F_BC,
+        "F_SD": F_SD,
+        "F_ww": F_ww,
+        "thrust": thrust,
+        "aw": aw,
+        "C_total": total_drag_coefficient(p, F_SD, F_BC, a, s.Vc, stage, ops),
+    }
+    return new, diag
+
+
+def _all_finite(ops: Ops, *xs: Any) -> Any:
+    if ops.name == "numpy":
+        out = np.ones(np.shape(xs[0]), bool)
+        for x in xs:
+            out &= np.isfinite(x)
+        return out
+    ok = True
+    for x in xs:
+        ok = ops.logical_and(ok, ops.fabs(x) < math.inf)
+    return ok
+
+
+def max_steps(p: BLFmParameters, dt: float) -> int:
+    """An upper bound on the number of steps any run can take."""
+    span = p.pre_duration + (p.t_close if p.engulfment else 0.0)
+    return int(math.ceil(span / dt)) + 2
+
+
+@dataclass
+class Trajectory:
+    """What :func:`integrate` returns: the final state and, if recorded, the time series."""
+
+    final: StepState
+    series: dict[str, np.ndarray] | None
+
+
+def integrate(
+    p: BLFmParameters, dt: float, n: int = 1, record: bool = False, work_new_displacement: bool = True
+) -> Trajectory:
+    """Run the Euler–Cromer scheme for ``n`` runs at once until every one has stopped.
+
+    With ``record`` the time series of run 0 is kept (rows: the initial state,
+    then one row per applied step).
+    """
+    s = initial_state(p, n)
+    rows: list[dict[str, Any]] | None = [] if record else None
+    if rows is not None:
+        rows.append(_initial_row(p, s))
+    limit = max_steps(p, dt)
+    with np.errstate(all="ignore"):
+        for _ in range(limit):
+            s, diag = euler_cromer_step(p, s, dt, NUMPY, work_new_displacement)
+            if rows is not None and bool(np.asarray(diag["applied"])[0]):
+                rows.append(_row(s, diag, p))
+            if not np.any(s.status == 0):
+                break
+    # A run still going after the bound would be a bug in the stage logic: name it.
+    s.status = np.where(s.status == 0, int(Termination.singular), s.status)
+    series = None
+    if rows is not None:
+        series = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
+    return Trajectory(final=s, series=series)
+
+
+def _pick0(x: Any) -> float:
+    return float(np.asarray(x, float).reshape(-1)[0])
+
+
+def _row(s: StepState, diag: dict[str, Any], p: BLFmParameters) -> dict[str, float]:
+    return {
+        "t": _pick0(diag["t"]),
+        "stage": _pick0(diag["stage"]),
+        "Vc": _pick0(s.Vc),
+        "Vw": _pick0(s.Vw),
+        "Xc": _pick0(s.Xc),
+        "Xw": _pick0(s.Xw),
+        "L": _pick0(s.Xc - s.Xw),
+        "Mw": _pick0(s.Mw),
+        "Ac": _pick0(diag["Ac"]),
+        "F_BC": _pick0(diag["F_BC"]),
+        "F_SD": _pick0(diag["F_SD"]),
+        "F_ww": _pick0(diag["F_ww"]),
+        "thrust": _pick0(diag["thrust"]),
+        "C_total": _pick0(diag["C_total"]),
+        "dPdX": _pick0(p.rho * diag["aw"]),
+        "L_ventral": _pick0(s.L_ventral),
+        "W_thrust": _pick0(s.W_thrust),
+        "W_sd": _pick0(s.W_sd),
+        "W_ed": _pick0(s.W_ed),
+    }
+
+
+def _initial_row(p: BLFmParameters, s: StepState) -> dict[str, float]:
+    """Row of the initial state, with the forces that act at that instant."""
+    vc = _pick0(s.Vc)
+    if p.pre_duration > 0:
+        thrust = float(p.pre_thrust_values[0])
+        dyn = pre_engulfment_dynamics(p, vc, thrust)
+        stage, area, f_bc = 1, 0.0, 0.0
+    else:
+        thrust = _pick0(p.thrust_opening if p.thrust_schedule is None
+                        else p.thrust_schedule(0.0, NUMPY))
+        gain = _pick0(p.gain_opening if p.gain_schedule is None else p.gain_schedule(0.0, NUMPY))
+        area = float(p.mouth(0.0))
+        mw = _pick0(s.Mw)
+        f_bc = _pick0(wall_force_at(p, gain, area, vc, 0.0, mw))
+        dyn = engulfment_dynamics(p, area, True, False, vc, 0.0, mw, 0.0, thrust, f_bc)
+        stage = 2
+    diag = {
+        "t": -p.pre_duration,
+        "stage": stage,
+        "Ac": area,
+        "F_BC": f_bc,
+        "F_SD": dyn.F_SD,
+        "F_ww": dyn.F_ww,
+        "thrust": thrust,
+        "aw": 0.0,
+        "C_total": total_drag_coefficient(p, dyn.F_SD, f_bc, area, vc, stage),
+    }
+    return _row(s, diag, p)
