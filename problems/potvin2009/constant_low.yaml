@@ -1,10 +1,10 @@
 extends: base.yaml
 name: constant_low
-description: Constant wall force F_BC = 150 N, below the eq. 4.1 threshold (~184 N) (section 5.3)
+description: Constant wall force F_BC = 100 N, below the eq. 4.1 threshold (~184 N) (section 5.3)
 wall_force:
   law: constant
-  opening_gain: 150
-  closing_gain: 150
+  opening_gain: 100
+  closing_gain: 100
 paper:
   run: "constant, low"
   reports:

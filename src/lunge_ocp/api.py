@@ -28,7 +28,7 @@ def simulate(problem: Problem, dt: float | None = None) -> SimulationResult:
 
 
 def simulate_parameters(
-    params: "BLFmParameters", dt: float, work_new_displacement: bool = True
+    params: BLFmParameters, dt: float, work_new_displacement: bool = True
 ) -> SimulationResult:
     """Forward-simulate from the physics' parameters directly (no problem file)."""
     traj = integrate(params, dt, n=1, record=True, work_new_displacement=work_new_displacement)

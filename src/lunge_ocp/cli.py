@@ -16,8 +16,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 from .problem import ProblemError
 
@@ -111,6 +111,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from .problem import schema_markdown
+
+    print(schema_markdown())
+    return EXIT_OK
+
+
 def _build_core(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="forward-simulate one problem file (Euler–Cromer)")
     add_problem_arguments(p)
@@ -128,6 +135,9 @@ def _build_core(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--problems", type=Path, default=Path("problems/potvin2009"))
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("schema", help="print the problem-file reference (Markdown)")
+    p.set_defaults(func=_cmd_schema)
 
 
 #: Subcommands that live in other modules: module path → function adding their parsers.

@@ -12,8 +12,9 @@ and the collocation read the registry.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from .morphology import cavity_radius
 from .ops import NUMPY, Ops
@@ -161,4 +162,3 @@ def piecewise_constant(
     for s, v in zip(starts[1:], values[1:]):
         out = ops.where(t >= s, v, out)
     return out
-

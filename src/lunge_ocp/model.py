@@ -19,8 +19,9 @@ knows the reference fin whale: its numbers come from the problem files.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Callable
+from typing import Any
 
 from .forces import WallForceContext, drag_area, shape_drag, wall_force, water_drag
 from .morphology import MouthArea, cavity_radius, gape_angle_rad
@@ -72,6 +73,7 @@ class BLFmParameters:
     ejection_area_fraction: Any = 0.40  # stage 4.2 threshold on Ac/Amax
     ejection_below: bool = True  # [reading] stage 4.2 when Ac < fraction·Amax
     cavity_shape: str = "half_circle"  # profile used for L_ventral
+    speed_limit: Any = 100.0  # m/s; a faster whale or water means the explicit step is unstable
     gape_coeffs_deg: tuple[float, ...] = field(default=(0.0,))
     #: Optional time-varying inputs ``f(t, ops)`` (``t`` from mouth opening) that
     #: replace the per-stage constants during engulfment: how an optimal
@@ -92,7 +94,7 @@ class BLFmParameters:
     def t_close(self) -> float:
         return self.mouth.t_close
 
-    def with_values(self, **changes: Any) -> "BLFmParameters":
+    def with_values(self, **changes: Any) -> BLFmParameters:
         return replace(self, **changes)
 
     @classmethod
@@ -128,8 +130,9 @@ class Dynamics:
     thrust: Any  # T + Fext, N
 
 
-def wall_force_at(p: BLFmParameters, gain: Any, area: Any, Vc: Any, Vw: Any, Mw: Any,
-                  ops: Ops = NUMPY) -> Any:
+def wall_force_at(
+    p: BLFmParameters, gain: Any, area: Any, Vc: Any, Vw: Any, Mw: Any, ops: Ops = NUMPY
+) -> Any:
     """``F_BC`` of the problem's wall-force law with the given gain (§2.5)."""
     ctx = WallForceContext(area=area, Vc=Vc, Vw=Vw, Mw=Mw, rho=p.rho, skull_width=p.skull_width)
     return wall_force(p.wall_law, gain, ctx, ops)
@@ -208,7 +211,12 @@ def ventral_anterior_length(
 
 
 def overdraining_thresholds(
-    area_t2: float, Vc_t1: float, dt: float, skull_width: float, rho: float, buffer_mass: float = 0.0
+    area_t2: float,
+    Vc_t1: float,
+    dt: float,
+    skull_width: float,
+    rho: float,
+    buffer_mass: float = 0.0,
 ) -> dict[str, float]:
     """Over-draining thresholds at the first step, ``t1 = 0``, ``t2 = dt`` (§4.3, appendix A.3).
 

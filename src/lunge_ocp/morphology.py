@@ -7,8 +7,9 @@ numbers live in ``problems/potvin2009/base.yaml``, never here.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -70,13 +71,13 @@ class MouthArea:
     t_close: float = math.nan
 
     @classmethod
-    def from_polynomial(cls, coeffs: Sequence[float]) -> "MouthArea":
+    def from_polynomial(cls, coeffs: Sequence[float]) -> MouthArea:
         c = tuple(float(x) for x in coeffs)
         t_max, a_max, t_close = _polynomial_landmarks(c)
         return cls(poly=c, t_max=t_max, A_max=a_max, t_close=t_close)
 
     @classmethod
-    def from_table(cls, t: Sequence[float], area: Sequence[float]) -> "MouthArea":
+    def from_table(cls, t: Sequence[float], area: Sequence[float]) -> MouthArea:
         tt = np.asarray(t, float)
         aa = np.asarray(area, float)
         i = int(np.argmax(aa))
@@ -96,7 +97,7 @@ class MouthArea:
             raw = polyval_ascending(self.poly, t)
             inside = ops.logical_and(t >= 0.0, t <= self.t_close)
             return ops.where(inside, ops.fmax(raw, 0.0), 0.0)
-        if ops.name == "numpy":
+        if ops.name in ("numpy", "pyfloat"):
             return np.interp(t, self.table_t, self.table_a, left=0.0, right=0.0)
         import casadi as ca
 
@@ -116,5 +117,7 @@ def _polynomial_landmarks(c: tuple[float, ...]) -> tuple[float, float, float]:
     t_max = float(crit[0])
     zeros = sorted(r.real for r in p.roots() if abs(r.imag) < 1e-9 and r.real > t_max)
     if not zeros:
-        raise ValueError("mouth area polynomial has no zero after its maximum (the mouth never closes)")
+        raise ValueError(
+            "mouth area polynomial has no zero after its maximum (the mouth never closes)"
+        )
     return t_max, float(p(t_max)), float(zeros[0])

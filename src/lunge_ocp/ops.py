@@ -11,12 +11,14 @@ the operations that differ between numpy and CasADi need to be listed here:
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Ops", "NUMPY", "CASADI"]
+__all__ = ["Ops", "NUMPY", "PYFLOAT", "CASADI"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,30 @@ NUMPY = Ops(
     logical_and=np.logical_and,
     logical_or=np.logical_or,
     logical_not=np.logical_not,
+)
+
+
+def _py_where(cond: Any, a: Any, b: Any) -> Any:
+    return a if cond else b
+
+
+def _py_sqrt(x: float) -> float:
+    return math.sqrt(x) if x >= 0 else math.nan
+
+
+#: Plain Python floats: the fastest back-end for a single run (no array overhead).
+PYFLOAT = Ops(
+    name="pyfloat",
+    sqrt=_py_sqrt,
+    fabs=abs,
+    fmax=max,
+    fmin=min,
+    cos=math.cos,
+    sin=math.sin,
+    where=_py_where,
+    logical_and=lambda a, b: bool(a) and bool(b),
+    logical_or=lambda a, b: bool(a) or bool(b),
+    logical_not=lambda a: not a,
 )
 
 

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from .forces import WALL_FORCE_LAWS
 from .model import BLFmParameters
@@ -33,6 +34,7 @@ __all__ = [
     "apply_overrides",
     "validate_problem",
     "schema_reference",
+    "schema_markdown",
     "set_by_path",
 ]
 
@@ -185,6 +187,11 @@ class Numerics(_Section):
     work_displacement: Literal["new", "old"] = Field(
         "new", description="works over Vc(t+dt)·dt ('new', Euler–Cromer) or Vc(t)·dt ('old')"
     )
+    speed_limit_m_s: float = Field(
+        100.0, gt=0, le=1e4,
+        description="a speed beyond this ends the run as 'unstable' (the explicit step "
+        "diverges: reduce dt_s)",
+    )  # fmt: skip
 
 
 class PaperReport(_Section):
@@ -196,7 +203,9 @@ class PaperReport(_Section):
     abs_tol: float | None = Field(None, ge=0)
     rel_tol: float | None = Field(None, ge=0)
     range: list[float] | None = Field(None, min_length=2, max_length=2)
-    relative_to: str | None = Field(None, description="another run's file stem: compare differences")
+    relative_to: str | None = Field(
+        None, description="another run's file stem: compare differences"
+    )
 
 
 class Paper(_Section):
@@ -209,7 +218,7 @@ class Problem(_Section):
     """A forward-simulation problem: one run of the BLFm."""
 
     name: str = Field("run", description="short name, used in reports")
-    description: str = ""
+    description: str = Field("", description="one line shown in reports")
     phases: list[Literal["pre_engulfment", "engulfment"]] = Field(
         ["engulfment"], min_length=1, max_length=2, description="which stages the run covers"
     )
@@ -223,13 +232,17 @@ class Problem(_Section):
     pre_engulfment: PreEngulfment = Field(default_factory=PreEngulfment)
     stages: Stages = Field(default_factory=Stages)
     numerics: Numerics = Field(default_factory=Numerics)
-    paper: Paper | None = None
+    paper: Paper | None = Field(
+        None, description="what the paper reports for this run: run, figure, reports "
+        "[{quantity, paper, value, abs_tol | rel_tol | range, relative_to}] (for reproduce)",
+    )  # fmt: skip
 
-    @model_validator(mode="after")
-    def _phases_in_order(self) -> "Problem":
-        if self.phases not in (["engulfment"], ["pre_engulfment"], ["pre_engulfment", "engulfment"]):
-            raise ValueError("phases must be [engulfment], [pre_engulfment] or [pre_engulfment, engulfment]")
-        return self
+    @field_validator("phases")
+    @classmethod
+    def _phases_in_order(cls, phases: list[str]) -> list[str]:
+        if phases not in (["engulfment"], ["pre_engulfment"], ["pre_engulfment", "engulfment"]):
+            raise ValueError("[engulfment], [pre_engulfment] or [pre_engulfment, engulfment]")
+        return phases
 
     # -- derived ---------------------------------------------------------
 
@@ -279,6 +292,7 @@ class Problem(_Section):
             ejection_below=self.stages.ejection_when == "below",
             cavity_shape=self.mouth.cavity_shape,
             gape_coeffs_deg=tuple(self.mouth.gape_polynomial_deg),
+            speed_limit=self.numerics.speed_limit_m_s,
         )
 
     def resolved(self) -> dict[str, Any]:
@@ -351,9 +365,7 @@ def set_by_path(data: dict[str, Any], dotted: str, value: Any) -> None:
     node[keys[-1]] = value
 
 
-def apply_overrides(
-    data: dict[str, Any], overrides: Sequence[str], source: str
-) -> dict[str, Any]:
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str], source: str) -> dict[str, Any]:
     """Apply ``PATH=VALUE`` overrides (values parsed as YAML) to a raw mapping."""
     out = copy.deepcopy(data)
     for item in overrides:
@@ -402,14 +414,19 @@ def _to_problem_error(exc: ValidationError, source: str, model: type[BaseModel])
     value = err.get("input", _NO_VALUE)
     if kind == "extra_forbidden":
         allowed = _allowed_keys(model, loc[:-1])
-        return ProblemError(source, field, _NO_VALUE,
-                            f"a known key (unknown key; allowed here: {', '.join(allowed)})")
+        return ProblemError(
+            source,
+            field,
+            _NO_VALUE,
+            f"a known key (unknown key; allowed here: {', '.join(allowed)})",
+        )
     if kind == "missing":
         return ProblemError(source, field, _NO_VALUE, "this field (it is required)")
     msg = err["msg"]
     for prefix in ("Input should be ", "Value error, "):
         if msg.startswith(prefix):
-            msg = msg[len(prefix):]
+            msg = msg[len(prefix) :]
+    msg = msg[:1].lower() + msg[1:]
     return ProblemError(source, field, value, msg)
 
 
@@ -444,40 +461,66 @@ def _check_consistency(p: Problem, source: str) -> None:
     if m.area_table is not None:
         t, a = m.area_table.t_s, m.area_table.area_m2
         if len(t) != len(a):
-            raise ProblemError(source, "mouth.area_table.area_m2", a,
-                               f"as many values as mouth.area_table.t_s ({len(t)})")
+            raise ProblemError(
+                source,
+                "mouth.area_table.area_m2",
+                a,
+                f"as many values as mouth.area_table.t_s ({len(t)})",
+            )
         if any(t2 <= t1 for t1, t2 in zip(t, t[1:])) or t[0] != 0:
             raise ProblemError(source, "mouth.area_table.t_s", t, "strictly ascending times from 0")
         if min(a) < 0 or max(a) <= 0:
             raise ProblemError(source, "mouth.area_table.area_m2", a, "areas ≥ 0, some > 0")
     elif m.area_polynomial_m2 is None:
-        raise ProblemError(source, "mouth.area_polynomial_m2", None,
-                           "coefficients, or a mouth.area_table")
+        raise ProblemError(
+            source, "mouth.area_polynomial_m2", None, "coefficients, or a mouth.area_table"
+        )
     try:
         mouth = p.mouth_area()
     except ValueError as exc:
-        raise ProblemError(source, "mouth.area_polynomial_m2", m.area_polynomial_m2,
-                           f"a mouth that opens and closes ({exc})") from None
+        raise ProblemError(
+            source,
+            "mouth.area_polynomial_m2",
+            m.area_polynomial_m2,
+            f"a mouth that opens and closes ({exc})",
+        ) from None
     dt = p.numerics.dt_s
     sched = p.thrust.pre_engulfment
     if len(sched.start_s) != len(sched.force_N):
-        raise ProblemError(source, "thrust.pre_engulfment.force_N", sched.force_N,
-                           f"as many values as thrust.pre_engulfment.start_s ({len(sched.start_s)})")
+        raise ProblemError(
+            source,
+            "thrust.pre_engulfment.force_N",
+            sched.force_N,
+            f"as many values as thrust.pre_engulfment.start_s ({len(sched.start_s)})",
+        )
     if sched.start_s[0] != 0 or any(b <= a for a, b in zip(sched.start_s, sched.start_s[1:])):
-        raise ProblemError(source, "thrust.pre_engulfment.start_s", sched.start_s,
-                           "strictly ascending start times, the first 0")
+        raise ProblemError(
+            source,
+            "thrust.pre_engulfment.start_s",
+            sched.start_s,
+            "strictly ascending start times, the first 0",
+        )
     if p.has_pre and dt > p.pre_engulfment.duration_s:
-        raise ProblemError(source, "numerics.dt_s", dt,
-                           f"at most the stage-1 duration ({p.pre_engulfment.duration_s:g} s)")
+        raise ProblemError(
+            source,
+            "numerics.dt_s",
+            dt,
+            f"at most the stage-1 duration ({p.pre_engulfment.duration_s:g} s)",
+        )
     if p.has_engulfment:
         shortest = min(mouth.t_max, mouth.t_close - mouth.t_max)
         if dt > shortest:
-            raise ProblemError(source, "numerics.dt_s", dt,
-                               f"at most the shortest stage ({shortest:.3g} s: opening "
-                               f"{mouth.t_max:.3g} s, closing {mouth.t_close - mouth.t_max:.3g} s)")
+            raise ProblemError(
+                source,
+                "numerics.dt_s",
+                dt,
+                f"at most the shortest stage ({shortest:.3g} s: opening "
+                f"{mouth.t_max:.3g} s, closing {mouth.t_close - mouth.t_max:.3g} s)",
+            )
         if float(mouth(dt)) <= 0:
-            raise ProblemError(source, "mouth", "Ac(dt) = 0",
-                               "a mouth area > 0 one step after opening")
+            raise ProblemError(
+                source, "mouth", "Ac(dt) = 0", "a mouth area > 0 one step after opening"
+            )
 
 
 # --------------------------------------------------------------------------
@@ -491,8 +534,10 @@ def schema_reference(model: type[BaseModel] = Problem, prefix: str = "") -> list
     for name, info in model.model_fields.items():
         path = f"{prefix}{name}"
         inner = _inner_model(info.annotation)
-        if isinstance(inner, type) and issubclass(inner, BaseModel) and inner not in (
-            PaperReport, AreaTable, StepSchedule, Paper
+        if (
+            isinstance(inner, type)
+            and issubclass(inner, BaseModel)
+            and inner not in (PaperReport, Paper)
         ):
             rows.extend(schema_reference(inner, path + "."))
             continue
@@ -514,10 +559,18 @@ def schema_reference(model: type[BaseModel] = Problem, prefix: str = "") -> list
     return rows
 
 
+def schema_markdown(model: type[BaseModel] = Problem) -> str:
+    """The problem-file reference as a Markdown table (the README embeds it)."""
+    lines = ["| field | default | range | meaning |", "|---|---|---|---|"]
+    for row in schema_reference(model):
+        desc = row["description"].replace("|", "\\|")
+        lines.append(f"| `{row['field']}` | {row['default']} | {row['range']} | {desc} |")
+    return "\n".join(lines)
+
+
 def _fmt_default(v: Any) -> str:
     if isinstance(v, float) and v.is_integer() and abs(v) >= 1000:
         return f"{int(v)}"
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_fmt_default(x) for x in v) + "]"
     return "null" if v is None else str(v)
-

@@ -92,7 +92,11 @@ class SimulationResult:
         )  # fmt: skip
 
     def momentum_residual(self) -> float:
-        """Largest step residual of ``Δ(Mc Vc + Mw Vw) − (T + Fext − F_SD − F_ww) dt`` in stages 1–4.1, N·s."""
+        """Largest residual of the momentum balance over one step in stages 1–4.1, in N·s.
+
+        The residual is ``Δ(Mc Vc + Mw Vw) − (T + Fext − F_SD − F_ww) dt``; the
+        scheme of BLFM.md §6 closes it exactly, so it measures rounding.
+        """
         s = self.series
         mom = float(self.params.Mc) * s["Vc"] + s["Mw"] * s["Vw"]
         impulse = (s["thrust"] - s["F_SD"] - s["F_ww"])[1:] * self.dt

@@ -42,7 +42,7 @@ from .model import (
     wall_force_at,
 )
 from .morphology import cavity_radius
-from .ops import NUMPY, Ops
+from .ops import NUMPY, PYFLOAT, Ops
 
 __all__ = ["Termination", "STAGE_CODES", "StepState", "euler_cromer_step", "integrate"]
 
@@ -60,7 +60,8 @@ class Termination(IntEnum):
     closed = 3  # t ≥ t_close: mouth closure
     overdrained = 4  # Mw ≤ 0
     ventral_limit = 5  # L_ventral ≥ L_ventral_max
-    singular = 6  # the model cannot be continued (vanishing moving mass, non-finite state)
+    singular = 6  # the model cannot be continued (a moving mass vanishes)
+    unstable = 7  # the explicit step left the model's range (a speed beyond the limit): reduce dt
 
 
 #: Stage labels; 41 and 42 stand for 4.1 and 4.2.
@@ -186,28 +187,38 @@ def euler_cromer_step(
     r1 = cavity_radius(a, p.cavity_shape, p.skull_width, ops)
     grow = ops.logical_and(ops.logical_not(pre), opening)
     dr = r1 - w(t <= eps, 0.0, s.R_prev)
-    arc = ops.sqrt(dr * dr + ((vc1 - vw1) * dt) ** 2)
+    rel = (vc1 - vw1) * dt
+    arc = ops.sqrt(dr * dr + rel * rel)
     s_post1 = s.S_post + w(grow, arc, 0.0)
     l_tmax1 = w(grow, L1, s.L_tmax)
     l_ventral1 = w(pre, 0.0, s_post1 + ventral_anterior_length(p, t1, opening, L1, l_tmax1, ops))
 
     # 7. Termination.  Tests that forbid the step come first: the step is not applied.
     finite = _all_finite(ops, vc1, vw1, xc1, xw1, wt1, wsd1, wed1, l_ventral1)
+    in_range = ops.logical_and(finite, ops.logical_and(ops.fabs(vc1) <= p.speed_limit,
+                                                       ops.fabs(vw1) <= p.speed_limit))
     closed_now = ops.logical_and(ops.logical_not(pre), t1 >= p.t_close - eps)
     overdrained = ops.logical_and(ops.logical_not(pre), mw1 <= 0)
-    singular = ops.logical_or(
-        ops.logical_not(finite),
-        ops.logical_and(ops.logical_not(pre),
-                        ops.logical_or(ops.logical_not(m_water_ok), ops.logical_not(m_whale_ok))),
-    )  # fmt: skip
+    singular = ops.logical_and(
+        ops.logical_not(pre),
+        ops.logical_or(ops.logical_not(m_water_ok), ops.logical_not(m_whale_ok)),
+    )
+    unstable = ops.logical_not(in_range)
     full = ops.logical_and(ops.logical_not(pre), L1 >= p.L_fill)
-    ventral = ops.logical_and(ops.logical_not(pre), l_ventral1 >= p.L_ventral_max)
+    if isinstance(p.L_ventral_max, (int, float)) and math.isinf(p.L_ventral_max):
+        # The criterion is off (known when the step is built): no test, so that a
+        # traced step (the compiled batch) carries no dead outline computation.
+        ventral = False
+    else:
+        ventral = ops.logical_and(ops.logical_not(pre), l_ventral1 >= p.L_ventral_max)
     # A stage-1-only run ends at the moment the mouth would open.
     end_time = False if p.engulfment else (t1 >= -eps)
 
-    reject = ops.logical_or(ops.logical_or(closed_now, overdrained), singular)
+    reject = ops.logical_or(ops.logical_or(closed_now, overdrained),
+                            ops.logical_or(singular, unstable))
     reason_before = w(closed_now, int(Termination.closed),
-                      w(overdrained, int(Termination.overdrained), int(Termination.singular)))
+                      w(overdrained, int(Termination.overdrained),
+                        w(singular, int(Termination.singular), int(Termination.unstable))))
     reason_after = w(full, int(Termination.full),
                      w(ventral, int(Termination.ventral_limit),
                        w(end_time, int(Termination.end_time), 0)))  # fmt: skip
@@ -268,7 +279,11 @@ class Trajectory:
 
 
 def integrate(
-    p: BLFmParameters, dt: float, n: int = 1, record: bool = False, work_new_displacement: bool = True
+    p: BLFmParameters,
+    dt: float,
+    n: int = 1,
+    record: bool = False,
+    work_new_displacement: bool = True,
 ) -> Trajectory:
     """Run the Euler–Cromer scheme for ``n`` runs at once until every one has stopped.
 
@@ -276,23 +291,47 @@ def integrate(
     then one row per applied step).
     """
     s = initial_state(p, n)
+    ops = NUMPY
+    if n == 1:
+        # One run: plain floats are several times faster than arrays of one element.
+        ops = PYFLOAT
+        p = _as_scalar_parameters(p)
+        s = StepState(**{k: float(v[0]) for k, v in s.as_dict().items()})
     rows: list[dict[str, Any]] | None = [] if record else None
     if rows is not None:
         rows.append(_initial_row(p, s))
     limit = max_steps(p, dt)
     with np.errstate(all="ignore"):
         for _ in range(limit):
-            s, diag = euler_cromer_step(p, s, dt, NUMPY, work_new_displacement)
-            if rows is not None and bool(np.asarray(diag["applied"])[0]):
+            s, diag = euler_cromer_step(p, s, dt, ops, work_new_displacement)
+            if rows is not None and bool(np.asarray(diag["applied"]).reshape(-1)[0]):
                 rows.append(_row(s, diag, p))
-            if not np.any(s.status == 0):
+            if not np.any(np.asarray(s.status) == 0):
                 break
+    if n == 1:
+        s = StepState(**{k: np.array([v], float) for k, v in s.as_dict().items()})
     # A run still going after the bound would be a bug in the stage logic: name it.
     s.status = np.where(s.status == 0, int(Termination.singular), s.status)
     series = None
     if rows is not None:
         series = {key: np.array([r[key] for r in rows], float) for key in rows[0]}
     return Trajectory(final=s, series=series)
+
+
+def _as_scalar_parameters(p: BLFmParameters) -> BLFmParameters:
+    """The same parameters with every numeric field (and schedule output) a Python float."""
+    changes: dict[str, Any] = {}
+    for name in BLFmParameters.numeric_fields():
+        value = getattr(p, name)
+        if isinstance(value, tuple):
+            changes[name] = tuple(_pick0(v) for v in value)
+        else:
+            changes[name] = _pick0(value)
+    for name in ("thrust_schedule", "gain_schedule"):
+        fn = getattr(p, name)
+        if fn is not None:
+            changes[name] = lambda t, ops, fn=fn: _pick0(fn(t, ops))
+    return p.with_values(**changes)
 
 
 def _pick0(x: Any) -> float:
