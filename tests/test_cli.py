@@ -95,3 +95,14 @@ def test_python_api_readme_example(tmp_path: Path):
     result.save(tmp_path / "run1040")
     assert (tmp_path / "run1040" / "summary.json").exists()
     assert result.termination.name == "closed"
+
+
+def test_readme_problem_reference_is_current():
+    """The README's field table is generated from the schema (`lunge-ocp schema`)."""
+    from lunge_ocp.problem import schema_markdown
+
+    from conftest import ROOT
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = readme.split("<!-- schema:start -->\n")[1].split("\n<!-- schema:end -->")[0]
+    assert block == schema_markdown()

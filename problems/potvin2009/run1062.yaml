@@ -11,4 +11,5 @@ paper:
   reports:
     - {quantity: termination, paper: "incomplete filling by the time of mouth closure", value: closed}
     - {quantity: L_end_m, paper: "Xc - Xw ~ 6 m (rather than 8 m) by the time of mouth closure", value: 6.0, abs_tol: 0.5}
-    - {quantity: Vw_first_step_m_s, paper: "Vw from zero to approximately 1.3 m/s over an infinitesimal time (a spike)", value: 1.3, range: [1.0, 3.0]}
+    - {quantity: Vw_first_step_m_s, paper: "a spike in engulfed water speed at t ~ 0 (eq. 4.3: Vc k_DP / 2 = 2.25 m/s)", value: 2.25, rel_tol: 0.001}
+    - {quantity: Vw_at_0.1s_m_s, paper: "Vw from zero to approximately 1.3 m/s over an infinitesimal amount of time", value: 1.3, abs_tol: 0.1}

@@ -144,11 +144,15 @@ def plot_simulation(result: SimulationResult, folder: Path) -> list[Path]:
 def plot_overview(results: Sequence[SimulationResult], path: Path, title: str) -> None:
     """Speeds and slug-train length of several engulfment runs on one page."""
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for r in results:
-        if not r.params.engulfment:
-            continue
+    colours = plt.get_cmap("tab20").colors
+    for i, r in enumerate(x for x in results if x.params.engulfment):
         name = getattr(r.problem, "name", "")
-        (line,) = ax1.plot(r.t, r.series["Vc"], label=f"{name} ({r.termination.name})")
+        (line,) = ax1.plot(
+            r.t,
+            r.series["Vc"],
+            color=colours[(2 * i) % 20 + (i >= 10)],
+            label=f"{name} ({r.termination.name})",
+        )
         ax1.plot(r.t, r.series["Vw"], color=line.get_color(), lw=0.8, ls=":")
         ax2.plot(r.t, r.series["L"], color=line.get_color())
     ax1.set_xlabel("t from mouth opening [s]")

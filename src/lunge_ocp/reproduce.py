@@ -64,6 +64,7 @@ METRICS: dict[str, Callable[[SimulationResult], Any]] = {
     "Mw_drop_kg": lambda r: float(np.max(r.series["Mw"]) - r.series["Mw"][-1]),
     "Vw_before_close_0.5s_m_s": _vw_before_close,
     "Vw_first_step_m_s": lambda r: float(r.series["Vw"][1]),
+    "Vw_at_0.1s_m_s": lambda r: float(np.interp(0.1, r.t, r.series["Vw"])),
     "stage42_duration_s": _stage42_duration,
     "Vw_rise_in_stage42_m_s": _vw_rise_in_stage42,
     "dPdX_mean_Pa_m": lambda r: float(np.mean(r.series["dPdX"][r.series["stage"] >= 2])),
