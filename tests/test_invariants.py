@@ -86,3 +86,25 @@ def test_full_lunge_pre_engulfment_then_engulfment():
     assert s["termination"] in ("full", "closed")  # 2.96 m/s at opening instead of 3.0
     assert s["L_end_m"] >= 7.5
     assert r.momentum_residual() <= 1e-10 * 150_000
+
+
+def test_mouth_area_table_matches_the_polynomial():
+    """A tabulated Ac(t) (fine samples of eq. 2.2) gives the polynomial's run to discretisation."""
+    t = np.linspace(0.0, 5.8712, 600)
+    a = np.maximum(0.0, 0.059 * t**4 - 0.729 * t**3 + 1.851 * t**2 + 2.321 * t)
+    table = run(
+        "run1040",
+        f"mouth.area_table.t_s={[round(float(x), 6) for x in t]}",
+        f"mouth.area_table.area_m2={[round(float(x), 6) for x in a]}",
+    )
+    poly = run("run1040")
+    assert table.params.t_max == pytest.approx(poly.params.t_max, abs=0.01)
+    assert table.summary()["L_end_m"] == pytest.approx(poly.summary()["L_end_m"], abs=0.05)
+
+
+def test_ventral_outline_criterion_stops_the_run():
+    r = run("run1041", "whale.ventral_length_max_m=6.0")
+    assert r.termination.name == "ventral_limit"
+    assert r.series["L_ventral"][-1] >= 6.0 > r.series["L_ventral"][-2]
+    # Off by default: the outline is still computed and reported.
+    assert run("run1041").series["L_ventral"][-1] > 0
