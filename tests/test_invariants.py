@@ -83,8 +83,13 @@ def test_full_lunge_pre_engulfment_then_engulfment():
     s = r.summary()
     assert r.series["stage"][0] == 1 and r.t[0] == pytest.approx(-10.0)
     assert s["Vc_opening_m_s"] == pytest.approx(pre.summary()["Vc_end_m_s"], rel=1e-12)
-    assert s["termination"] in ("full", "closed")  # 2.96 m/s at opening instead of 3.0
-    assert s["L_end_m"] >= 7.5
+    opening = int(np.argmin(np.abs(r.t)))
+    assert r.series["L"][opening] == 0.0
+    # From opening on it is the engulfment-only run started at stage 1's final speed.
+    alone = run("run1040", f"initial.speed_m_s={s['Vc_opening_m_s']!r}").summary()
+    assert s["termination"] == alone["termination"]
+    assert s["L_end_m"] == pytest.approx(alone["L_end_m"], abs=1e-9)
+    assert s["Mw_end_kg"] == pytest.approx(alone["Mw_end_kg"], rel=1e-9)
     assert r.momentum_residual() <= 1e-10 * 150_000
 
 

@@ -174,7 +174,9 @@ def euler_cromer_step(
     vc1 = s.Vc + ac * dt
     vw1 = s.Vw + aw * dt
     xc1 = s.Xc + vc1 * dt
-    xw1 = s.Xw + vw1 * dt
+    # No water is engulfed before the mouth opens: the slug train starts at the joint,
+    # so during stage 1 the (empty) train's front rides with the whale and L stays 0.
+    xw1 = w(pre, xc1, s.Xw + vw1 * dt)
     L1 = xc1 - xw1
 
     # 6. Works over the whale's displacement.
@@ -194,7 +196,12 @@ def euler_cromer_step(
     l_ventral1 = w(pre, 0.0, s_post1 + ventral_anterior_length(p, t1, opening, L1, l_tmax1, ops))
 
     # 7. Termination.  Tests that forbid the step come first: the step is not applied.
-    finite = _all_finite(ops, vc1, vw1, xc1, xw1, wt1, wsd1, wed1, l_ventral1)
+    # The ventral criterion is off when its limit is an infinite constant (known when
+    # the step is built).  Then the outline, finite whenever the state is, is left out
+    # of the tests, so that a traced step (the compiled batch) can drop its computation.
+    ventral_on = not (isinstance(p.L_ventral_max, (int, float)) and math.isinf(p.L_ventral_max))
+    checked = (l_ventral1,) if ventral_on else ()
+    finite = _all_finite(ops, vc1, vw1, xc1, xw1, wt1, wsd1, wed1, *checked)
     in_range = ops.logical_and(finite, ops.logical_and(ops.fabs(vc1) <= p.speed_limit,
                                                        ops.fabs(vw1) <= p.speed_limit))
     closed_now = ops.logical_and(ops.logical_not(pre), t1 >= p.t_close - eps)
@@ -205,12 +212,10 @@ def euler_cromer_step(
     )
     unstable = ops.logical_not(in_range)
     full = ops.logical_and(ops.logical_not(pre), L1 >= p.L_fill)
-    if isinstance(p.L_ventral_max, (int, float)) and math.isinf(p.L_ventral_max):
-        # The criterion is off (known when the step is built): no test, so that a
-        # traced step (the compiled batch) carries no dead outline computation.
-        ventral = False
-    else:
+    if ventral_on:
         ventral = ops.logical_and(ops.logical_not(pre), l_ventral1 >= p.L_ventral_max)
+    else:
+        ventral = False
     # A stage-1-only run ends at the moment the mouth would open.
     end_time = False if p.engulfment else (t1 >= -eps)
 
@@ -248,6 +253,10 @@ def euler_cromer_step(
         "thrust": thrust,
         "aw": aw,
         "C_total": total_drag_coefficient(p, F_SD, F_BC, a, s.Vc, stage, ops),
+        # The step as computed, applied or not: where a rejected step (over-draining)
+        # would have gone, for locating the event within the step (sweep.sensitivity).
+        "proposed": {"Vc": vc1, "Vw": vw1, "Xc": xc1, "Xw": xw1, "Mw": mw1,
+                     "W_thrust": wt1, "W_sd": wsd1, "W_ed": wed1},
     }
     return new, diag
 

@@ -1,0 +1,39 @@
+# The headline optimal lunge (issue 3): which shove-gain and thrust profiles fill the
+# ventral cavity exactly at mouth closure for the least energy?
+# Reference fin whale (base.yaml), Vc(0) = 3 m/s, 500 kg suction buffer.
+extends: ../potvin2009/base.yaml
+name: min_energy_shove
+description: Minimum-energy engulfment with a free shove gain (half-circle, eq. 2.4) and free thrust
+initial:
+  speed_m_s: 3.0
+  buffer_mass_kg: 500
+wall_force:
+  law: shove_half_circle        # used only by the guess and by prescribed-control variants
+ocp:
+  description: >-
+    min ∫(T+Fext)·Vc dt + ∫F_BC·Vc dt  over κ(t) ∈ [0, 1] s^-2 (F_BC = κ·sqrt(2Ac/π)·Mw)
+    and T+Fext ∈ [0, 20 kN], subject to Vw ≤ Vc, L ≤ 8 m, L(t_close) = 8 m.
+  controls:
+    thrust:
+      mode: free
+      hold: interval
+      bounds_N: {opening: [0, 20000], closing: [0, 20000]}
+    wall:
+      parametrisation: shove_half_circle
+      mode: free
+      hold: interval
+      bounds: {opening: [0, 1.0], closing: [0, 1.0]}     # s^-2
+  constraints:
+    fill: {enabled: true, relation: equal, fraction: 1.0}   # L(t_close) = L_fill
+    max_fill: {enabled: true}                              # L ≤ L_fill throughout
+    no_ejection: {enabled: true}                           # Vw ≤ Vc before closure
+    mass: {enabled: false, kg: 0, where: path}             # Mw ≥ M_min
+    reflux: {enabled: false, ratio: 0.0}                   # Vw(t_close) ≥ r·Vc(t_close)
+  objective:
+    thrust_work: 1.0          # ∫(T+Fext)·Vc dt
+    engulfment_work: 1.0      # ∫F_BC·Vc dt (the paper's accounting)
+  transcription: {method: radau, degree: 3, intervals: 120}
+  initial_guess:
+    run: ../potvin2009/run1040.yaml     # a forward simulation of the paper's run 1040
+    set: ["initial.buffer_mass_kg=500"]
+  compare_runs: [../potvin2009/run1040.yaml, ../potvin2009/run1050.yaml]

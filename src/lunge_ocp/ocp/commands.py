@@ -1,0 +1,136 @@
+"""``lunge-ocp solve``, ``lunge-ocp bench`` and ``lunge-ocp ocp-report``.
+
+Exit status of ``solve``: 0 converged (Ipopt ``Solve_Succeeded`` or
+``Solved_To_Acceptable_Level``); 3 not converged or infeasible — the output
+folder is still written, ``summary.json`` naming the most violated
+constraint; 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_commands", "solve_to_folder"]
+
+
+def solve_to_folder(problem: Any, out: Path, intervals: int | None = None,
+                    print_level: int | None = None, log: Path | None = None,
+                    figures: bool = True, checks: bool = True) -> Any:
+    """Solve, cross-check (replay, mesh) and write the output folder atomically."""
+    from ..output import atomic_directory
+    from .transcription import solve_ocp
+
+    sol = solve_ocp(problem, intervals, print_level, log, checks)
+    with atomic_directory(out) as tmp:
+        sol.write_into(tmp, figures)
+    return sol
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_NOT_CONVERGED, EXIT_OK, UsageError
+    from .declaration import load_ocp_problem
+
+    overrides = list(args.overrides)
+    if args.warm_start is not None:
+        overrides.append(f"ocp.initial_guess.warm_start={args.warm_start.resolve()}")
+    if args.intervals is not None and not 4 <= args.intervals <= 5000:
+        raise UsageError(f"--intervals = {args.intervals}: expected an integer in [4, 5000]")
+    problem = load_ocp_problem(args.file, overrides)
+    out = args.out if args.out is not None else Path("out") / "ocp" / args.file.stem
+    print_level = 5 if args.verbose else None
+    sol = solve_to_folder(problem, out, args.intervals, print_level, args.log,
+                          figures=not args.no_figures, checks=not args.no_checks)
+    s = sol.summary()
+    line = (f"{problem.name}: {sol.status} ({sol.ipopt_status}) in {sol.iterations} iterations, "
+            f"{sol.solve_s:.3f} s; J = {sol.objective_J:.6g} J, L(t_close) = {s['L_end_m']:.3f} m, "
+            f"Vc = {s['Vc_end_m_s']:.3f} m/s, Vw = {s['Vw_end_m_s']:.3f} m/s")
+    if sol.replay and "L_end_m" in sol.replay:
+        line += f"; replay L = {sol.replay['L_end_m']:.3f} m"
+    if sol.mesh:
+        line += f"; mesh x2: ΔJ/J = {sol.mesh['relative_change']:+.2e}"
+    for path, fp in sol.free_parameters.items():
+        se = fp["std_error"]
+        line += f"; {path} = {fp['value']:.4f}" + (f" ± {se:.4f}" if se is not None else "")
+    print(f"{line} -> {out}")
+    if not sol.converged:
+        worst = sol.most_violated()
+        what = (f"most violated constraint: {worst['constraint']} (by {worst['violation']:.4g} "
+                f"{worst['unit']})" if worst else "no constraint violated at the last iterate")
+        print(f"lunge-ocp: {problem.name} did not converge ({sol.ipopt_status}); {what}",
+              file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_OK
+    from .bench import run_bench
+
+    report = run_bench(Path(args.problems), baseline=args.baseline,
+                       sizes=tuple(args.intervals) if args.intervals else (60, 120, 240))
+    print(json.dumps(report, indent=None if args.compact else 2))
+    return EXIT_OK
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_NOT_CONVERGED, EXIT_OK
+    from .report import write_report
+
+    ok = write_report(Path(args.problems), Path(args.out), progress=not args.quiet)
+    print(f"-> {Path(args.out) / 'REPORT.md'}")
+    return EXIT_OK if ok else EXIT_NOT_CONVERGED
+
+
+def _cmd_make_record(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_OK
+    from .records import make_speed_record
+
+    rec = make_speed_record(args.file, args.out, sd_m_s=args.sd, seed=args.seed, dt_s=args.dt,
+                            overrides=args.overrides)
+    print(f"{len(rec['t_s'])} speeds (sd {args.sd:g} m/s, seed {args.seed}) -> {args.out}")
+    return EXIT_OK
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    from ..cli import add_problem_arguments
+
+    p = sub.add_parser("solve", help="solve an optimal-lunge problem (collocation + Ipopt)")
+    add_problem_arguments(p)
+    p.add_argument("--out", type=Path, default=None, help="output folder (default out/ocp/STEM)")
+    p.add_argument("--intervals", type=int, default=None,
+                   help="engulfment mesh intervals (ocp.transcription.intervals)")
+    p.add_argument("--warm-start", type=Path, default=None,
+                   help="a solution.csv of an earlier solve to start from")
+    p.add_argument("--verbose", action="store_true", help="print Ipopt's iteration log")
+    p.add_argument("--log", type=Path, default=None, help="write Ipopt's log to this file")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-checks", action="store_true", help="skip the replay and the mesh check")
+    p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser("bench", help="time the reference OCPs at 60, 120, 240 intervals (JSON)")
+    p.add_argument("--problems", type=Path, default=Path("problems/ocp"))
+    p.add_argument("--baseline", action="store_true",
+                   help="also time a plain unscaled, flat-guess CasADi Opti transcription")
+    p.add_argument("--intervals", type=int, nargs="+", default=None, help="mesh sizes")
+    p.add_argument("--compact", action="store_true", help="one-line JSON")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("make-record",
+                       help="synthetic 1 Hz speed record from a forward run, with seeded noise")
+    add_problem_arguments(p)
+    p.add_argument("--out", type=Path, required=True, help="CSV file to write")
+    p.add_argument("--sd", type=float, default=0.05, help="noise standard deviation, m/s")
+    p.add_argument("--seed", type=int, default=1040)
+    p.add_argument("--dt", type=float, default=0.001, help="simulation time step, s")
+    p.set_defaults(func=_cmd_make_record)
+
+    p = sub.add_parser("ocp-report",
+                       help="solve the reference OCPs and write results/ocp/REPORT.md")
+    p.add_argument("--problems", type=Path, default=Path("problems/ocp"))
+    p.add_argument("--out", type=Path, default=Path("results/ocp"))
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_cmd_report)

@@ -1,0 +1,45 @@
+"""Synthetic speed records, as tag data are: ``Vc`` sampled at 1 Hz with a standard deviation.
+
+``problems/ocp/fit_drag_record_1040.csv`` was made by :func:`make_speed_record`
+(equivalently ``lunge-ocp make-record problems/potvin2009/run1040.yaml
+--out problems/ocp/fit_drag_record_1040.csv``): run 1040 (CD2 = 0.9,
+CD34 = 0.6) simulated by the Euler–Cromer scheme at ``dt = 0.001 s``, ``Vc``
+read at t = 1, 2, 3, 4, 5 s after mouth opening (1 Hz; t = 0 is the known
+initial speed and carries no information on the drag), plus Gaussian noise of
+standard deviation 0.05 m/s from ``numpy.random.default_rng(1040)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..api import simulate
+from ..problem import load_problem
+
+__all__ = ["make_speed_record"]
+
+
+def make_speed_record(problem_path: str | Path, out: str | Path, sd_m_s: float = 0.05,
+                      times_s: Sequence[float] = (1.0, 2.0, 3.0, 4.0, 5.0), seed: int = 1040,
+                      dt_s: float = 0.001, overrides: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """Simulate ``problem_path``, sample ``Vc`` at ``times_s``, add N(0, sd²) noise, write CSV."""
+    problem = load_problem(problem_path, list(overrides))
+    res = simulate(problem, dt_s)
+    t = np.asarray(times_s, float)
+    truth = np.interp(t, res.series["t"], res.series["Vc"])
+    rng = np.random.default_rng(seed)
+    noisy = truth + rng.normal(0.0, sd_m_s, size=t.size)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    lines = [
+        f"# synthetic 1 Hz speed record: {Path(problem_path).name} simulated (Euler-Cromer, "
+        f"dt = {dt_s:g} s, CD2 = {problem.drag.CD2:g}, CD34 = {problem.drag.CD34:g}), "
+        f"Vc + N(0, {sd_m_s:g}^2) noise, numpy default_rng({seed})",
+        "t_s,Vc_m_s,sd_m_s,Vc_true_m_s",
+    ]
+    lines += [f"{a:.3f},{b:.6f},{sd_m_s:.6f},{c:.6f}" for a, b, c in zip(t, noisy, truth)]
+    out.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return {"t_s": t, "Vc_m_s": noisy, "Vc_true_m_s": truth}

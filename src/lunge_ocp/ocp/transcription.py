@@ -1,0 +1,785 @@
+"""Direct collocation of the BLFm and its solution with Ipopt.
+
+The DAE (BLFM.md §4, eq. 3.1, 3.2, A3, stage 1 eq. of §4) is *not* written
+here: each collocation point evaluates :func:`lunge_ocp.model.engulfment_dynamics`
+(or :func:`~lunge_ocp.model.pre_engulfment_dynamics`) with the CasADi back-end
+and imposes
+
+    Mc · dVc/dt = f_whale              (eq. 3.1, divided by the constant Mc)
+    Mw · dVw/dt = f_water              (eq. 3.2 in its implicit form: never ÷ Mw)
+    dMw/dt      = ρw Ac (Vc − Vw)      (eq. A3)
+    dL/dt       = Vc − Vw              (L = Xc − Xw)
+
+on the collocation polynomial's derivative.  Mesh: phases ``pre`` (stage 1,
+optional), ``opening`` ``[0, t_max]`` (stage 2) and ``closing``
+``[t_max, t_close]`` (stages 3, 4.1), so that the jump of the drag area at
+``t_max`` (eq. 3.5 → 3.6) falls on a mesh node; the phase is a Python bool in
+the dynamics, so no ``if_else`` on time is ever built.  Controls are
+piecewise constant per interval (or per phase).  The NLP is hand-built in
+SX on *scaled* variables ``z = x / x_nominal`` (states by their typical
+magnitudes: 3 m/s, 8 m, 40 t; forces by their bounds), with the collocation
+residuals scaled by the same nominals and the objective by its value at the
+initial guess, and handed to Ipopt (MUMPS, exact Hessian).
+
+Quadratures (the work terms) are the collocation quadrature of each interval,
+``h Σ_j w_j q(τ_j)``: exactly what a quadrature state integrated by the same
+collocation gives, without carrying it as a variable.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..model import BLFmParameters, engulfment_dynamics, pre_engulfment_dynamics, wall_force_at
+from ..ops import CASADI
+from ..problem import load_problem
+from .declaration import FREE_PARAMETER_FIELDS, WALL_PARAMETRISATIONS, OcpProblem
+
+__all__ = ["Mesh", "Transcription", "solve_ocp", "collocation_coefficients", "PHASE_CODES"]
+
+#: Phase name → code in solution.csv (the simulator's stage codes of the same stretch).
+PHASE_CODES = {"pre": 1, "opening": 2, "closing": 3}
+STATES = ("Vc", "Vw", "L", "Mw")
+#: Nominal magnitudes that scale the variables (why: the raw NLP mixes 1 m/s and 40 000 kg).
+NOMINAL = {"Vc": 3.0, "Vw": 3.0, "L": 8.0, "Mw": 4.0e4}
+
+IPOPT_STATUS_CONVERGED = {
+    "Solve_Succeeded": "converged",
+    "Solved_To_Acceptable_Level": "acceptable",
+}
+
+
+# --------------------------------------------------------------------------
+# Collocation
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Collocation:
+    """Lagrange basis on ``τ_0 = 0, τ_1..τ_d``: derivative matrix, end weights, quadrature."""
+
+    method: str
+    degree: int
+    tau: np.ndarray  # (d+1,), tau[0] = 0
+    C: np.ndarray  # C[r, j] = dℓ_r/dτ at τ_j
+    D: np.ndarray  # D[r] = ℓ_r(1) (continuity for Legendre)
+    w: np.ndarray  # (d,) quadrature weights of τ_1..τ_d on [0, 1]
+
+    def basis_at(self, tau: float) -> np.ndarray:
+        """``ℓ_r(τ)`` for r = 0..d: the state polynomial's value anywhere in an interval."""
+        out = np.ones(self.degree + 1)
+        for r in range(self.degree + 1):
+            for m in range(self.degree + 1):
+                if m != r:
+                    out[r] *= (tau - self.tau[m]) / (self.tau[r] - self.tau[m])
+        return out
+
+
+def collocation_coefficients(method: str, degree: int) -> Collocation:
+    """Radau IIA or Gauss–Legendre collocation of the given degree."""
+    tau = np.array([0.0, *ca.collocation_points(degree, method)])
+    d = degree
+    C = np.zeros((d + 1, d + 1))
+    D = np.zeros(d + 1)
+    for r in range(d + 1):
+        p = np.poly1d([1.0])
+        for m in range(d + 1):
+            if m != r:
+                p *= np.poly1d([1.0, -tau[m]]) / (tau[r] - tau[m])
+        D[r] = p(1.0)
+        dp = np.polyder(p)
+        for j in range(d + 1):
+            C[r, j] = dp(tau[j])
+    # Quadrature weights of the collocation points alone (a quadrature state's
+    # collocation: dQ/dt = q at τ_1..τ_d integrates the degree-(d−1) interpolant of q).
+    w = np.zeros(d)
+    for j in range(d):
+        p = np.poly1d([1.0])
+        for m in range(d):
+            if m != j:
+                p *= np.poly1d([1.0, -tau[m + 1]]) / (tau[j + 1] - tau[m + 1])
+        P = np.polyint(p)
+        w[j] = P(1.0) - P(0.0)
+    return Collocation(method, d, tau, C, D, w)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """The time mesh of one phase: ``n`` equal intervals on ``[t0, t1]`` (s from mouth opening)."""
+
+    name: str
+    t0: float
+    t1: float
+    n: int
+
+    @property
+    def h(self) -> float:
+        return (self.t1 - self.t0) / self.n
+
+    @property
+    def grid(self) -> np.ndarray:
+        return np.linspace(self.t0, self.t1, self.n + 1)
+
+
+def build_meshes(problem: OcpProblem, intervals: int | None = None, factor: int = 1) -> list[Mesh]:
+    """Phases and their interval counts (``intervals`` overrides the file's engulfment count)."""
+    tr = problem.ocp.transcription
+    p_mouth = problem.mouth_area()
+    t_max, t_close = p_mouth.t_max, p_mouth.t_close
+    n_eng = tr.intervals if intervals is None else int(intervals)
+    n_open = tr.opening_intervals
+    n_close = tr.closing_intervals
+    if intervals is not None or n_open is None or n_close is None:
+        n_open = max(1, round(n_eng * t_max / t_close)) if (n_open is None or intervals) else n_open
+        n_close = max(1, n_eng - n_open) if (n_close is None or intervals) else n_close
+    meshes = []
+    if problem.has_pre:
+        t_pre = -problem.pre_engulfment.duration_s
+        meshes.append(Mesh("pre", t_pre, 0.0, tr.pre_intervals * factor))
+    meshes.append(Mesh("opening", 0.0, t_max, n_open * factor))
+    meshes.append(Mesh("closing", t_max, t_close, n_close * factor))
+    return meshes
+
+
+# --------------------------------------------------------------------------
+# Decision variables with scaling
+# --------------------------------------------------------------------------
+
+
+class _Vars:
+    """Scaled decision variables ``x = nominal · z``, allocated in blocks; bounds physical."""
+
+    def __init__(self) -> None:
+        self.nom: list[float] = []
+        self.lb: list[float] = []
+        self.ub: list[float] = []
+        self.x0: list[float] = []
+        self.names: list[str] = []
+
+    def add(self, name: str, n: int, nominal: float, lb: Any, ub: Any, guess: Any) -> range:
+        start = len(self.nom)
+        lb = np.broadcast_to(np.asarray(lb, float), (n,))
+        ub = np.broadcast_to(np.asarray(ub, float), (n,))
+        guess = np.clip(np.broadcast_to(np.asarray(guess, float), (n,)), lb, ub)
+        self.nom += [float(nominal)] * n
+        self.lb += lb.tolist()
+        self.ub += ub.tolist()
+        self.x0 += guess.tolist()
+        self.names += [name if n == 1 else f"{name}[{i}]" for i in range(n)]
+        return range(start, start + n)
+
+    def __len__(self) -> int:
+        return len(self.nom)
+
+
+@dataclass
+class _ConstraintGroup:
+    name: str
+    start: int
+    stop: int
+    unit_scale: float  # physical residual = scaled residual · unit_scale
+    unit: str
+
+
+class _Cons:
+    def __init__(self) -> None:
+        self.g: list[Any] = []
+        self.lb: list[float] = []
+        self.ub: list[float] = []
+        self.groups: list[_ConstraintGroup] = []
+        self.n = 0
+
+    def add(self, name: str, expr: Any, lb: float, ub: float, scale: float, unit: str) -> None:
+        """Add ``lb ≤ expr ≤ ub`` (physical; ``expr`` a vector), stored as ``expr/scale``."""
+        expr = ca.vec(expr)
+        m = expr.shape[0]
+        if m == 0:
+            return
+        self.g.append(expr / scale)
+        self.lb += [lb / scale] * m
+        self.ub += [ub / scale] * m
+        self.groups.append(_ConstraintGroup(name, self.n, self.n + m, scale, unit))
+        self.n += m
+
+
+@dataclass
+class PhaseNodes:
+    """One phase on its mesh: nodes ``k·s + j`` (interval k, collocation point j; s the stride)."""
+
+    mesh: Mesh
+    stride: int
+    times: np.ndarray
+    names: tuple[str, ...]
+    X: Any = None  # SX (nx × n_nodes), physical
+    U_T: Any = None  # SX (1 × n), physical
+    U_W: Any = None  # SX (1 × n)
+    state_vars: range | None = None
+    thrust_vars: range | None = None
+    wall_vars: range | None = None
+    opening_speed_var: int | None = None
+    coll: Collocation | None = None
+
+
+class Transcription:
+    """The NLP of one OCP problem on one mesh (build once, solve, extract)."""
+
+    def __init__(self, problem: OcpProblem, intervals: int | None = None, factor: int = 1,
+                 guess: Any = None, elastic: bool = False) -> None:
+        t_build = time.perf_counter()
+        self.problem = problem
+        #: Elastic mode (infeasibility diagnosis): the switchable constraints get ℓ1 slacks
+        #: and the objective is their sum, so the slacks left name what cannot hold.
+        self.elastic = elastic
+        self.slack_vars: dict[str, range] = {}
+        o = problem.ocp
+        self.o = o
+        self.coll = collocation_coefficients(o.transcription.method, o.transcription.degree)
+        tr = o.transcription
+        per_phase = {"pre": tr.pre_degree, "opening": tr.opening_degree,
+                     "closing": tr.closing_degree}
+        #: Collocation of each phase (the degree may differ per phase).
+        self.colls = {name: collocation_coefficients(tr.method, d) if d else self.coll
+                      for name, d in per_phase.items()}
+        self.meshes = build_meshes(problem, intervals, factor)
+        self.base = problem.to_parameters()
+        self.law = WALL_PARAMETRISATIONS[o.controls.wall.parametrisation]
+        self.v = _Vars()
+        self.c = _Cons()
+        if guess is None:
+            from .guess import initial_guess
+
+            guess = initial_guess(problem)
+        self.guess = guess
+        # Free static parameters: their values enter BLFmParameters as symbols.
+        self.free_vars: dict[str, int] = {}
+        for fp in o.free_parameters:
+            fname = FREE_PARAMETER_FIELDS[fp.path]
+            value0 = float(getattr(self.base, fname)) if fp.guess is None else fp.guess
+            if guess.free and fp.path in guess.free:
+                value0 = guess.free[fp.path]  # warm start: the saved estimate
+            nom = max(abs(fp.bounds[0]), abs(fp.bounds[1]), 1e-9)
+            self.free_vars[fp.path] = self.v.add(fp.path, 1, nom, fp.bounds[0], fp.bounds[1],
+                                                 value0)[0]
+        self._allocate()
+        self._build()
+        self.build_s_graph = time.perf_counter() - t_build
+
+    # -- variables -----------------------------------------------------------
+
+    def _state_bounds(self, name: str) -> tuple[float, float]:
+        cons = self.o.constraints
+        if name == "Vc":
+            return 0.0, 50.0  # the model's domain: a whale swimming forwards
+        if name == "Mw":
+            lo = 0.0  # Mw ≤ 0 is over-draining: the model ends there (BLFM.md §5)
+            if cons.mass.enabled and cons.mass.where == "path":
+                lo = max(lo, cons.mass.kg)
+            return lo, math.inf
+        if name == "L":
+            hi = float(self.base.L_fill) if cons.max_fill.enabled else math.inf
+            return -math.inf, hi
+        return -math.inf, math.inf
+
+    def _control_bounds(self, kind: str, mesh: Mesh) -> tuple[float, float, float]:
+        ctl = self.o.controls.thrust if kind == "thrust" else self.o.controls.wall
+        b = ctl.bounds_N if kind == "thrust" else ctl.bounds
+        lo, hi = getattr(b, "pre_engulfment" if mesh.name == "pre" else mesh.name)
+        nominal = max(abs(lo), abs(hi), 1000.0 if kind == "thrust" else 1e-6)
+        return lo, hi, nominal
+
+    def _allocate(self) -> None:
+        v = self.v
+        self.phases: list[PhaseNodes] = []
+        cons = self.o.constraints
+        for mesh in self.meshes:
+            coll = self.colls[mesh.name]
+            stride = coll.degree if coll.method == "radau" else coll.degree + 1
+            eng = mesh.name != "pre"
+            names = STATES if eng else ("Vc",)
+            n_nodes = mesh.n * stride + 1
+            times = np.empty(n_nodes)
+            for k in range(mesh.n):
+                for j in range(stride):
+                    times[k * stride + j] = mesh.t0 + (k + coll.tau[j]) * mesh.h
+            times[-1] = mesh.t1
+            ph = PhaseNodes(mesh, stride, times, names, coll=coll)
+            first = not self.phases
+            if first and mesh.name == "opening" and cons.opening_speed.enabled:
+                lo, hi = cons.opening_speed.bounds_m_s
+                g0 = self.guess.states(mesh, times[:1])["Vc"][0]
+                ph.opening_speed_var = v.add("Vc(0)", 1, NOMINAL["Vc"], lo, hi, g0)[0]
+            # Nodes 1.. of every state, node-major (the node-0 column comes from elsewhere).
+            gvals = self.guess.states(mesh, times[1:])
+            lbs, ubs, gs, noms = [], [], [], []
+            for i in range(n_nodes - 1):
+                for name in names:
+                    lo, hi = self._state_bounds(name)
+                    if mesh.name == "pre" and i == n_nodes - 2 and cons.opening_speed.enabled:
+                        # End of stage 1 = speed at mouth opening: bounded there.
+                        lo, hi = cons.opening_speed.bounds_m_s
+                    lbs.append(lo)
+                    ubs.append(hi)
+                    gs.append(gvals[name][i])
+                    noms.append(NOMINAL[name])
+            start = len(v)
+            for name_i, (lo, hi, g, nm) in enumerate(zip(lbs, ubs, gs, noms)):
+                v.add(f"{names[name_i % len(names)]}_{mesh.name}_node{name_i // len(names) + 1}",
+                      1, nm, lo, hi, g)
+            ph.state_vars = range(start, len(v))
+            for kind in ("thrust", "wall"):
+                if kind == "wall" and not eng:
+                    continue
+                ctl = self.o.controls.thrust if kind == "thrust" else self.o.controls.wall
+                if ctl.mode == "prescribed":
+                    continue
+                lo, hi, nominal = self._control_bounds(kind, mesh)
+                mids = mesh.grid[:-1] + 0.5 * mesh.h
+                g = self.guess.control(kind, mesh, mids)
+                n = 1 if ctl.hold == "phase" else mesh.n
+                g = np.array([np.mean(g)]) if n == 1 else g
+                rng = v.add(f"{kind}_{mesh.name}", n, nominal, lo, hi, g)
+                setattr(ph, f"{kind}_vars", rng)
+            self.phases.append(ph)
+        if self.elastic:
+            n_ej = sum(ph.times.size - 1 for ph in self.phases if ph.mesh.name != "pre")
+            counts = {"fill": (2 if cons.fill.relation == "equal" else 1) * cons.fill.enabled,
+                      "reflux": int(cons.reflux.enabled),
+                      "mass": int(cons.mass.enabled and cons.mass.where == "end"),
+                      "no_ejection": n_ej * cons.no_ejection.enabled}
+            for key, n in counts.items():
+                if n == 0:
+                    continue
+                self.slack_vars[key] = v.add(f"slack_{key}", n, 1.0, 0.0, math.inf, 0.0)
+
+    # -- expressions ---------------------------------------------------------
+
+    def _prescribed(self, kind: str, mesh: Mesh, p: BLFmParameters) -> Any:
+        mids = mesh.grid[:-1] + 0.5 * mesh.h
+        if kind == "thrust":
+            if mesh.name == "pre":
+                from ..forces import piecewise_constant
+
+                vals = [piecewise_constant(t - mesh.t0, p.pre_thrust_starts, p.pre_thrust_values)
+                        for t in mids]
+                return ca.horzcat(*[ca.SX(float(x)) for x in vals])
+            val = p.thrust_opening if mesh.name == "opening" else p.thrust_closing
+        else:
+            val = p.gain_opening if mesh.name == "opening" else p.gain_closing
+        return ca.repmat(ca.SX(val) if isinstance(val, (int, float)) else val, 1, mesh.n)
+
+    def _dynamics_function(self, phase: str, n_theta: int) -> ca.Function:
+        """Residuals and integrands at one collocation point, from the model (written once).
+
+        Inputs: states, their collocation derivative (× h), T+Fext, wall control, Ac, h, θ.
+        The phase is fixed when the function is built (``opening`` is a Python bool).
+        """
+        eng = phase != "pre"
+        nx = 4 if eng else 1
+        x = ca.SX.sym("x", nx)
+        xp = ca.SX.sym("xp", nx)
+        u_t = ca.SX.sym("u_t")
+        u_w = ca.SX.sym("u_w")
+        area = ca.SX.sym("area")
+        h = ca.SX.sym("h")
+        theta = ca.SX.sym("theta", n_theta)
+        changes: dict[str, Any] = {"wall_law": self.law}
+        for i, path in enumerate(self.free_vars):
+            changes[FREE_PARAMETER_FIELDS[path]] = theta[i]
+        p = self.base.with_values(**changes)
+        mc_nom = float(self.base.Mc)
+        vc = x[0]
+        if eng:
+            vw, L, mw = x[1], x[2], x[3]
+            f_bc = wall_force_at(p, u_w, area, vc, vw, mw, CASADI)
+            dyn = engulfment_dynamics(p, area, phase == "opening", False, vc, vw, mw, L, u_t, f_bc,
+                                      CASADI)
+            # Scaled by the nominals; eq. 3.2 stays multiplied by Mw (implicit, never ÷ Mw).
+            res = ca.vertcat(
+                (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * NOMINAL["Vc"]),
+                (xp[1] * dyn.m_water - h * dyn.f_water) / (NOMINAL["Mw"] * NOMINAL["Vw"]),
+                (xp[2] - h * (vc - vw)) / NOMINAL["L"],
+                (xp[3] - h * dyn.inflow) / NOMINAL["Mw"],
+            )
+            q = ca.vertcat(u_t * vc, f_bc * vc, f_bc * (vc - vw), dyn.F_SD * vc,
+                           u_t * u_t + f_bc * f_bc)
+        else:
+            dyn = pre_engulfment_dynamics(p, vc, u_t, CASADI)
+            res = (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * NOMINAL["Vc"])
+            q = ca.vertcat(u_t * vc, 0.0, 0.0, dyn.F_SD * vc, u_t * u_t)
+        return ca.Function(f"colloc_{phase}", [x, xp, u_t, u_w, area, h, theta], [res, q])
+
+    def _build(self) -> None:
+        v, c = self.v, self.c
+        o = self.o
+        cons = o.constraints
+        nom = np.array(v.nom)
+        self.nom = nom
+        self.z = ca.SX.sym("z", len(v))
+        x = self.z * ca.DM(nom)  # physical values of every decision variable
+        theta = ca.vertcat(*[x[i] for i in self.free_vars.values()]) if self.free_vars \
+            else ca.SX(0, 1)
+        changes = {FREE_PARAMETER_FIELDS[k]: x[i] for k, i in self.free_vars.items()}
+        p_sym = self.base.with_values(wall_law=self.law, **changes)
+        self.theta = theta
+        term_names = ("thrust_work", "engulfment_work", "relative_wall_work", "shape_drag_work",
+                      "effort")
+        quad = ca.SX.zeros(len(term_names))
+        rate = ca.SX(0.0)
+        no_ej = []
+        prev_end = None
+        for ph in self.phases:
+            m = ph.mesh
+            coll = ph.coll
+            assert coll is not None
+            d = coll.degree
+            radau = coll.method == "radau"
+            nx = len(ph.names)
+            n_nodes = ph.times.size
+            sv = ph.state_vars
+            assert sv is not None
+            rest = ca.reshape(x[sv.start:sv.stop], nx, n_nodes - 1)
+            col0 = self._start_column(ph, prev_end, x)
+            X = ca.horzcat(col0, rest)
+            ph.X = X
+            # Controls per interval (free, held per phase, or prescribed).
+            for kind in ("thrust", "wall"):
+                rng = getattr(ph, f"{kind}_vars")
+                if kind == "wall" and m.name == "pre":
+                    U = ca.SX.zeros(1, m.n)
+                elif rng is None:
+                    U = self._prescribed(kind, m, p_sym)
+                else:
+                    U = ca.repmat(x[rng.start], 1, m.n) if len(rng) == 1 else \
+                        ca.reshape(x[rng.start:rng.stop], 1, m.n)
+                    if len(rng) > 1:
+                        rate = rate + ca.sumsqr((U[0, 1:] - U[0, :-1]) / nom[rng.start])
+                setattr(ph, "U_T" if kind == "thrust" else "U_W", U)
+            # Collocation: derivative matrix and selection of the collocation points.
+            cols, dmat_rows, dmat_cols, dmat_vals = [], [], [], []
+            for k in range(m.n):
+                for j in range(1, d + 1):
+                    cj = k * d + (j - 1)
+                    cols.append(k * ph.stride + j)
+                    for r in range(d + 1):
+                        dmat_rows.append(k * ph.stride + r)
+                        dmat_cols.append(cj)
+                        dmat_vals.append(coll.C[r, j])
+            Dm = ca.DM(ca.Sparsity.triplet(n_nodes, m.n * d, dmat_rows, dmat_cols), dmat_vals)
+            XP = ca.mtimes(X, Dm)
+            Xc = X[:, cols]
+            rep = np.repeat(np.arange(m.n), d)
+            UT = ph.U_T[:, rep.tolist()]
+            UW = ph.U_W[:, rep.tolist()]
+            area = np.array([float(self.base.mouth(ph.times[i])) if m.name != "pre" else 0.0
+                             for i in cols])
+            F = self._dynamics_function(m.name, theta.shape[0]).map(m.n * d)
+            res, q = F(Xc, XP, UT, UW, ca.DM(area).T, m.h, ca.repmat(theta, 1, m.n * d))
+            wq = ca.DM(np.tile(coll.w, m.n) * m.h)
+            quad = quad + ca.mtimes(q, wq)
+            for i, name in enumerate(ph.names):
+                c.add(f"dynamics {name} ({m.name})", res[i, :], 0.0, 0.0, 1.0, "scaled")
+            if not radau:
+                E = np.zeros((n_nodes, m.n))
+                for k in range(m.n):
+                    E[k * ph.stride:k * ph.stride + d + 1, k] = coll.D
+                ends = ca.mtimes(X, ca.DM(E))
+                starts = X[:, [(k + 1) * ph.stride for k in range(m.n)]]
+                for i, name in enumerate(ph.names):
+                    c.add(f"continuity {name} ({m.name})", (starts[i, :] - ends[i, :])
+                          / NOMINAL[name], 0.0, 0.0, 1.0, "scaled")
+            if m.name != "pre" and cons.no_ejection.enabled:
+                no_ej.append((X[1, 1:] - X[0, 1:]).T)
+            ph.area = area
+            prev_end = X[:, -1]
+        sl = {k: x[r.start:r.stop] for k, r in self.slack_vars.items()}
+        if no_ej:
+            e = ca.vertcat(*no_ej)
+            if "no_ejection" in sl:
+                e = e - NOMINAL["Vc"] * sl["no_ejection"]
+            c.add("no ejection Vw <= Vc", e, -math.inf, 0.0, NOMINAL["Vc"], "m/s")
+        # Terminal constraints at closure.
+        last = self.phases[-1].X
+        vc_end, vw_end, L_end, mw_end = (last[i, -1] for i in range(4))
+        L_fill = float(self.base.L_fill)
+        if cons.fill.enabled:
+            target = cons.fill.fraction * L_fill
+            ub = target if cons.fill.relation == "equal" else math.inf
+            rel = "=" if cons.fill.relation == "equal" else ">="
+            e = L_end
+            if "fill" in sl:
+                e = e + NOMINAL["L"] * sl["fill"][0]
+                if cons.fill.relation == "equal":
+                    e = e - NOMINAL["L"] * sl["fill"][1]
+            c.add(f"fill L(t_close) {rel} {target:g} m", e, target, ub, NOMINAL["L"], "m")
+        if cons.reflux.enabled:
+            e = vw_end - cons.reflux.ratio * vc_end
+            if "reflux" in sl:
+                e = e + NOMINAL["Vc"] * sl["reflux"][0]
+            c.add(f"reflux Vw(t_close) >= {cons.reflux.ratio:g} Vc(t_close)",
+                  e, 0.0, math.inf, NOMINAL["Vc"], "m/s")
+        if cons.mass.enabled and cons.mass.where == "end":
+            e = mw_end + (NOMINAL["Mw"] * sl["mass"][0] if "mass" in sl else 0.0)
+            c.add(f"mass Mw(t_close) >= {cons.mass.kg:g} kg", e, cons.mass.kg, math.inf,
+                  NOMINAL["Mw"], "kg")
+        # Objective: weighted terms, each in J (or its own unit times a weight in J per unit).
+        ob = o.objective
+        terms = {name: quad[i] for i, name in enumerate(term_names)}
+        terms["control_rate"] = rate
+        terms["tracking"] = self._tracking() if ob.tracking is not None else ca.SX(0.0)
+        weights = {
+            "thrust_work": ob.thrust_work, "engulfment_work": ob.engulfment_work,
+            "relative_wall_work": ob.relative_wall_work, "shape_drag_work": ob.shape_drag_work,
+            "effort": ob.effort, "control_rate": ob.control_rate,
+            "tracking": ob.tracking.weight if ob.tracking is not None else 0.0,
+        }  # fmt: skip
+        self.weights = weights
+        self.term_names = list(weights)
+        J = ca.SX(0.0)
+        for k, w in weights.items():
+            if w:
+                J = J + w * terms[k]
+        if self.elastic:
+            J = ca.SX(0.0)
+            for r in self.slack_vars.values():
+                J = J + ca.sum1(x[r.start:r.stop])
+        self.J = J
+        self.g = ca.vertcat(*c.g) if c.g else ca.SX(0, 1)
+        self.f_terms = ca.Function("terms", [self.z], [J, ca.vertcat(*terms.values())])
+        self.x0_phys = np.array(v.x0)
+        self.lbz = np.array(v.lb) / nom
+        self.ubz = np.array(v.ub) / nom
+        self.z0 = np.clip(self.x0_phys / nom, self.lbz, self.ubz)
+        # Scale the objective by its size at the guess (why: Ipopt's tolerances are absolute).
+        self.J_nominal = max(abs(float(self.f_terms(self.z0)[0])), 1.0)
+        self.lbg = np.array(c.lb)
+        self.ubg = np.array(c.ub)
+        outs = []
+        for ph in self.phases:
+            outs += [ph.X, ph.U_T, ph.U_W]
+        self.f_outputs = ca.Function("outputs", [self.z], outs)
+        self.f_free = ca.Function("free", [self.z], [theta])
+        self.free = {k: i for k, i in self.free_vars.items()}
+
+    def _start_column(self, ph: PhaseNodes, prev_end: Any, x: Any) -> Any:
+        """First node of a phase: continuity with the previous one, or the initial state."""
+        p = self.base
+        if prev_end is not None:
+            if ph.mesh.name == "opening":
+                # Stage 1 → engulfment: Vc continuous; Vw = 0, L = 0, Mw = buffer (§4.3).
+                return ca.vertcat(prev_end[0], 0.0, 0.0, float(p.buffer_mass))
+            return prev_end
+        vc0 = x[ph.opening_speed_var] if ph.opening_speed_var is not None else float(p.Vc0)
+        if ph.mesh.name == "pre":
+            return ca.vertcat(vc0)
+        return ca.vertcat(vc0, 0.0, 0.0, float(p.buffer_mass))
+
+    def _tracking(self) -> Any:
+        """``Σ (Vc(t_i) − V_i)² / σ_i²`` with ``Vc(t_i)`` from the collocation polynomial."""
+        from .solution import read_speed_record
+
+        rec = read_speed_record(self.problem.resolve_path(self.o.objective.tracking.record))
+        total = ca.SX(0.0)
+        self.tracking_points = []
+        for t, vv, sd in zip(rec["t_s"], rec["Vc_m_s"], rec["sd_m_s"]):
+            ph = next((q for q in self.phases if q.mesh.t0 <= t <= q.mesh.t1), self.phases[-1])
+            m = ph.mesh
+            k = min(max(int((t - m.t0) / m.h), 0), m.n - 1)
+            tau = (t - m.t0) / m.h - k
+            ell = ph.coll.basis_at(tau)
+            base = k * ph.stride
+            vc = ca.mtimes(ph.X[0, base:base + ph.coll.degree + 1], ca.DM(ell))
+            total = total + ((vc - vv) / sd) ** 2
+            self.tracking_points.append((t, vc))
+        return total
+
+    # -- solving -----------------------------------------------------------
+
+    def make_solver(self, print_level: int | None = None, log: str | Path | None = None) -> Any:
+        o = self.o.solver
+        z = self.z
+        x = z  # decision vector (scaled)
+        f = self.J / self.J_nominal
+        nlp = {"x": x, "f": f, "g": self.g}
+        opts = {
+            "print_time": False,
+            "ipopt": {
+                "print_level": o.print_level if print_level is None else print_level,
+                "sb": "yes",
+                "linear_solver": "mumps",
+                "hessian_approximation": "exact",
+                "max_iter": o.max_iter,
+                "tol": o.tol,
+                "mu_strategy": "adaptive",
+            },
+        }
+        if log is not None:
+            opts["ipopt"]["output_file"] = str(log)
+            opts["ipopt"]["file_print_level"] = 5
+        t0 = time.perf_counter()
+        self.solver = ca.nlpsol("blfm_ocp", "ipopt", nlp, opts)
+        self.build_s = self.build_s_graph + time.perf_counter() - t0
+        return self.solver
+
+    def solve(self, print_level: int | None = None, log: str | Path | None = None,
+              z0: np.ndarray | None = None) -> Any:
+        from .solution import OcpSolution
+
+        if not hasattr(self, "solver"):
+            self.make_solver(print_level, log)
+        start = self.z0 if z0 is None else np.clip(z0, self.lbz, self.ubz)
+        t0 = time.perf_counter()
+        r = self.solver(x0=start, lbx=self.lbz, ubx=self.ubz, lbg=self.lbg, ubg=self.ubg)
+        wall = time.perf_counter() - t0
+        stats = self.solver.stats()
+        return OcpSolution.from_nlp(self, r, stats, wall)
+
+    # -- post-processing ---------------------------------------------------
+
+    def violations(self, zopt: np.ndarray, gopt: np.ndarray) -> list[dict[str, Any]]:
+        """Constraint groups sorted by their largest violation (physical units where known)."""
+        out = []
+        for grp in self.c.groups:
+            g = gopt[grp.start:grp.stop]
+            lo = self.lbg[grp.start:grp.stop]
+            hi = self.ubg[grp.start:grp.stop]
+            viol = np.maximum(np.maximum(lo - g, g - hi), 0.0)
+            i = int(np.argmax(viol))
+            out.append({"constraint": grp.name, "violation_scaled": float(viol[i]),
+                        "violation": float(viol[i] * grp.unit_scale), "unit": grp.unit,
+                        "value": float(g[i] * grp.unit_scale)})
+        xv = np.maximum(np.maximum(self.lbz - zopt, zopt - self.ubz), 0.0)
+        if xv.size and xv.max() > 0:
+            i = int(np.argmax(xv))
+            out.append({"constraint": f"bound on {self.v.names[i]}",
+                        "violation_scaled": float(xv[i]), "violation": float(xv[i] * self.nom[i]),
+                        "unit": "", "value": float(zopt[i] * self.nom[i])})
+        out.sort(key=lambda r: -r["violation_scaled"])
+        return out
+
+    def slack_report(self, z: np.ndarray) -> list[dict[str, Any]]:
+        """Elastic mode: which switchable constraints needed slack, and how much (physical)."""
+        cons = self.o.constraints
+        L_fill = float(self.base.L_fill)
+        labels = {
+            "fill": (f"fill L(t_close) {'=' if cons.fill.relation == 'equal' else '>='} "
+                     f"{cons.fill.fraction * L_fill:g} m", NOMINAL["L"], "m"),
+            "reflux": (f"reflux Vw(t_close) >= {cons.reflux.ratio:g} Vc(t_close)",
+                       NOMINAL["Vc"], "m/s"),
+            "mass": (f"mass Mw(t_close) >= {cons.mass.kg:g} kg", NOMINAL["Mw"], "kg"),
+            "no_ejection": ("no ejection Vw <= Vc", NOMINAL["Vc"], "m/s"),
+        }
+        out = []
+        for key, r in self.slack_vars.items():
+            vals = z[r.start:r.stop]
+            worst = float(np.max(vals)) if vals.size else 0.0
+            if worst > 1e-6:
+                name, scale, unit = labels[key]
+                out.append({"constraint": name, "violation": worst * scale, "unit": unit,
+                            "violation_scaled": worst})
+        out.sort(key=lambda d: -d["violation_scaled"])
+        return out
+
+    def parameter_covariance(self, zopt: np.ndarray, lam_g: np.ndarray, lam_x: np.ndarray
+                             ) -> np.ndarray | None:
+        """Covariance of the free parameters from the fit (tracking objective).
+
+        With ``Φ = weight · χ²`` and Gaussian errors of known σ, the Fisher
+        information of θ is ½ ∂²χ²/∂θ² along the constraint manifold; its
+        inverse is the ``θθ`` block of the inverse KKT matrix (the Schur
+        complement eliminates every state and control).
+        """
+        if not self.free or self.o.objective.tracking is None:
+            return None
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        lam = ca.SX.sym("lam", self.g.shape[0])
+        lag = self.J / self.J_nominal + ca.dot(lam, self.g)
+        H = ca.Function("H", [self.z, lam], [ca.hessian(lag, self.z)[0]])
+        A = ca.Function("A", [self.z], [ca.jacobian(self.g, self.z)])
+        Hm = sp.csc_matrix(H(zopt, lam_g).sparse())
+        Am = sp.csr_matrix(A(zopt).sparse())
+        n = len(zopt)
+        tol = 1e-8
+        # Active: at the bound (within tol) with a multiplier; interior-point multipliers of
+        # inactive bounds are small but not zero, so both tests are needed.
+        at_bound = (np.abs(zopt - self.lbz) < tol) | (np.abs(zopt - self.ubz) < tol)
+        fixed = (self.ubz - self.lbz <= 1e-12) | (at_bound & (np.abs(lam_x) > tol))
+        free_idx = np.nonzero(~fixed)[0]
+        gval = np.array(ca.Function("g", [self.z], [self.g])(zopt)).ravel()
+        g_at = (np.abs(gval - self.lbg) < tol) | (np.abs(gval - self.ubg) < tol)
+        eq = (self.ubg - self.lbg <= 1e-12) | (g_at & (np.abs(lam_g) > tol))
+        eq_idx = np.nonzero(eq)[0]
+        Hf = Hm[free_idx][:, free_idx]
+        Af = Am[eq_idx][:, free_idx]
+        K = sp.bmat([[Hf, Af.T], [Af, None]], format="csc")
+        theta = list(self.free.values())
+        pos = {int(j): i for i, j in enumerate(free_idx)}
+        if any(t not in pos for t in theta):
+            return None  # a parameter at its bound: no standard error from curvature
+        rhs = np.zeros((K.shape[0], len(theta)))
+        for col, t in enumerate(theta):
+            rhs[pos[t], col] = 1.0
+        sol = spla.splu(K).solve(rhs)
+        block = np.array([[sol[pos[t], col] for col in range(len(theta))] for t in theta])
+        nom = np.array([self.nom[t] for t in theta])
+        weight = self.o.objective.tracking.weight
+        cov_scaled = 2.0 * weight / self.J_nominal * block
+        del n
+        return cov_scaled * np.outer(nom, nom)
+
+
+def solve_ocp(problem: OcpProblem, intervals: int | None = None, print_level: int | None = None,
+              log: str | Path | None = None, checks: bool = True) -> Any:
+    """Transcribe and solve one problem; then the cross-checks.
+
+    A problem that does not converge is re-solved in *elastic* mode (the
+    switchable constraints relaxed by ℓ1 slacks, their sum minimised) to name
+    the constraint that cannot hold; a converged one is replayed in the
+    Euler–Cromer simulator and solved again on twice the intervals
+    (``checks``; see :mod:`.replay`).
+    """
+    tr = Transcription(problem, intervals)
+    sol = tr.solve(print_level, log)
+    if not sol.converged:
+        sol.diagnosis = diagnose_infeasibility(problem, intervals, tr.guess)
+    if checks:
+        from .replay import mesh_check, replay
+
+        try:
+            sol.replay = replay(sol)
+        except Exception as exc:  # noqa: BLE001 - a failed replay is reported, not fatal
+            sol.replay = {"error": f"{type(exc).__name__}: {exc}"}
+        if sol.converged and problem.ocp.solver.mesh_check:
+            sol.mesh = mesh_check(sol)
+    return sol
+
+
+def diagnose_infeasibility(problem: OcpProblem, intervals: int | None, guess: Any
+                           ) -> dict[str, Any]:
+    """Elastic re-solve: which switchable constraints need slack, by how much."""
+    tr = Transcription(problem, intervals, guess=guess, elastic=True)
+    r = tr.solve(print_level=0)
+    out = {"elastic_status": r.status,
+           "relaxed": tr.slack_report(r.z) if r.converged else [],
+           "note": "switchable constraints (fill, reflux, end mass, no ejection) relaxed by "
+                   "l1 slacks; bounds (L <= L_fill, Mw >= M_min, controls) and the dynamics "
+                   "kept hard"}
+    if r.converged:
+        out["L_end_reachable_m"] = r.end_state()["L"]
+    return out
+
+
+def load_guess_problem(problem: OcpProblem) -> Any:
+    """The forward problem named by ``ocp.initial_guess.run`` (with its ``set`` overrides)."""
+    g = problem.ocp.initial_guess
+    if g.run is None:
+        return None
+    return load_problem(problem.resolve_path(g.run), list(g.set))
