@@ -80,27 +80,17 @@ def replay(sol: Any, dt: float | None = None) -> dict[str, Any]:
     """Replay the optimal controls in the Euler–Cromer simulator; the differences."""
     step = sol.problem.ocp.solver.replay_dt_s if dt is None else float(dt)
     params = replay_parameters(sol)
-    pre_summary = None
-    if params.pre_duration > 0:
-        # Stage 1 and engulfment are replayed as two runs joined by continuity of Vc.
-        # Why not one run: the simulator's L = Xc − Xw counts the stage-1 travel of the
-        # whale (Xw is not reset at opening), so a joint run stops "full" at opening.
-        pre = simulate_parameters(params.with_values(engulfment=False), step)
-        pre_summary = pre.summary()
-        params = params.with_values(pre_duration=0.0, Vc0=float(pre.series["Vc"][-1]))
-        res = simulate_parameters(params, step)
-        s = {k: np.concatenate([pre.series[k][:-1], res.series[k]]) for k in res.series}
-        s["t"] = np.concatenate([pre.series["t"][:-1] - params_pre_shift(pre), res.series["t"]])
-    else:
-        res = simulate_parameters(params, step)
-        s = res.series
+    res = simulate_parameters(params, step)
+    s = res.series
+    opening = int(np.argmin(np.abs(s["t"])))  # row 0 unless there is a stage 1
+    works = {"thrust": s["W_thrust"], "shape_drag": s["W_sd"], "engulfment_drag": s["W_ed"]}
+    stage1_work = {k: float(w[opening]) for k, w in works.items()}
     ocp = _ocp_series(sol)
     vc_o = np.interp(s["t"], ocp["t"], ocp["Vc"])
     vw_o = np.interp(s["t"], ocp["t"], ocp["Vw"])
     eng = s["t"] >= 0
     end = sol.end_state()
     L_fill = float(params.L_fill)
-    summ = res.summary()
     return {
         "dt_s": step,
         "termination": res.termination.name,
@@ -116,15 +106,10 @@ def replay(sol: Any, dt: float | None = None) -> dict[str, Any]:
         "Mw_end_kg": float(s["Mw"][-1]),
         "stages_entered_s": {STAGE_CODES.get(int(k), str(k)): v
                              for k, v in _entries(s).items()},
-        "work_J": summ["work_J"],
-        "stage1_work_J": pre_summary["work_J"] if pre_summary else None,
-        "Vc_opening_m_s": float(res.series["Vc"][0]),
+        "work_J": {k: float(w[-1]) - stage1_work[k] for k, w in works.items()},
+        "stage1_work_J": stage1_work if params.pre_duration > 0 else None,
+        "Vc_opening_m_s": float(s["Vc"][opening]),
     }
-
-
-def params_pre_shift(pre: Any) -> float:
-    """Offset that puts a stage-1-only run's times on the engulfment clock (opening at 0)."""
-    return float(pre.series["t"][-1])
 
 
 def _entries(s: dict[str, np.ndarray]) -> dict[int, float]:
