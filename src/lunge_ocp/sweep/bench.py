@@ -1,0 +1,76 @@
+"""Batched-simulation throughput for ``lunge-ocp bench`` (its ``batch`` member).
+
+Run 1040 at ``dt = 0.01 s`` (587 steps a lunge), 10,000 and 100,000 lunges,
+with the compiled kernel on every core of this process (one thread per core)
+and, for reference, on one core and with the numpy back-end.  The kernel is
+compiled (or loaded from its cache) before timing.  Not a timed test: the
+numbers depend on the machine and on what else runs on it.
+
+    python -c "from lunge_ocp.sweep.bench import batch_rows; print(batch_rows())"
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["batch_rows"]
+
+_RUN = Path(__file__).resolve().parents[3] / "problems" / "potvin2009" / "run1040.yaml"
+
+
+def _base() -> Any:
+    from ..problem import load_problem
+
+    if _RUN.is_file():
+        return load_problem(_RUN, ["numerics.dt_s=0.01"])
+    # Installed without the problem files: run 1040 is the base whale with these gains.
+    from ..problem import Problem
+
+    return Problem.model_validate({
+        "name": "run1040", "wall_force": {"law": "shove_half_circle", "opening_gain": 0.34,
+                                          "closing_gain": 0.085},
+    })  # fmt: skip
+
+
+def batch_rows(
+    sizes: tuple[int, ...] = (10_000, 100_000), numpy_reference: bool = True
+) -> list[dict[str, Any]]:
+    """Rows ``{runs, wall_s, runs_per_s, executor}`` for run 1040 at ``dt = 0.01 s``."""
+    from .batch import compiled_available, default_threads, get_kernel, simulate_batch
+
+    problem = _base()
+    p = problem.to_parameters()
+    dt = problem.numerics.dt_s
+    rows: list[dict[str, Any]] = []
+    configs: list[tuple[str, str, int]] = []
+    if compiled_available():
+        lanes = get_kernel(p, dt, problem.numerics.work_displacement == "new", True).lanes
+        cores = default_threads()
+        label = f"compiled C ({lanes}-lane SIMD)"
+        configs.append((f"{label}, {cores} threads", "compiled", cores))
+        if cores > 1:
+            configs.append((f"{label}, 1 thread", "compiled", 1))
+        simulate_batch(p, {"CD2": np.full(8, p.CD2)}, dt, backend="compiled")  # compile/load
+    if numpy_reference or not configs:
+        configs.append(("numpy vectorised, 1 core", "numpy", 1))
+    for label, backend, threads in configs:
+        for n in sizes:
+            if backend == "numpy" and n > 10_000 and configs[0][1] == "compiled":
+                continue  # ~10 s at 100,000 lunges: the 10,000 row says enough
+            values = {"CD2": np.full(n, float(p.CD2))}
+            t0 = time.perf_counter()
+            out = simulate_batch(p, values, dt, backend=backend, threads=threads)
+            wall = time.perf_counter() - t0
+            assert out["termination"].shape == (n,)
+            rows.append({"runs": n, "wall_s": round(wall, 4), "runs_per_s": round(n / wall, 1),
+                         "executor": label})  # fmt: skip
+    return rows
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for row in batch_rows():
+        print(row)

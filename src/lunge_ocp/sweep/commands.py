@@ -1,0 +1,102 @@
+"""``lunge-ocp sweep`` and ``lunge-ocp sensitivity``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["add_commands"]
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_BAD_INPUT, EXIT_OK
+    from .design import load_sweep
+    from .runner import run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        import sys
+
+        print(f"lunge-ocp: error: --workers = {args.workers}: expected at least 1", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    plan = load_sweep(args.file, args.overrides)
+    out = args.out if args.out is not None else Path("out") / "sweeps" / args.file.stem
+    executor = "dask" if args.scheduler else args.executor
+    summary = run_sweep(plan, out, executor=executor, workers=args.workers,
+                        scheduler=args.scheduler, resume=args.resume,
+                        progress=None if not args.quiet else False,
+                        figures=not args.no_figures)  # fmt: skip
+    rate = summary.get("runs_per_s")
+    rate_s = f", {rate:,.0f} runs/s" if rate else ""
+    terms = summary.get("terminations", {})
+    print(
+        f"{plan.name}: {summary['runs']} runs ({summary['failures']} failed) in "
+        f"{summary['wall_s']:.2f} s{rate_s} [{summary['executor']}, {summary['workers']} workers]"
+        + (f"; {', '.join(f'{k} {v}' for k, v in terms.items())}" if terms else "")
+        + f" -> {out}"
+    )
+    return EXIT_OK
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from ..cli import EXIT_OK
+    from .sensitivity import sensitivity_command
+
+    out = args.out if args.out is not None else Path("out") / "sensitivity" / args.file.stem
+    text = sensitivity_command(args.file, args.overrides, out, figures=not args.no_figures,
+                               fd_check=args.check)  # fmt: skip
+    print(text)
+    return EXIT_OK
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register ``sweep`` and ``sensitivity`` on the ``lunge-ocp`` parser."""
+    from ..cli import add_problem_arguments
+
+    p = sub.add_parser(
+        "sweep", help="run a sweep file (grid, list, LHS, Sobol, Morris) and write results.csv",
+        description="Run every run of a sweep file (problems/sweeps/*.yaml). Writes results.csv "
+        "(appended chunk by chunk; --resume finishes an interrupted sweep), summary.json, "
+        "the indices the design asks for, and figures. --set applies to the sweep file "
+        "(e.g. --set sweep.samples=256).",
+    )  # fmt: skip
+    add_problem_arguments(p)
+    p.add_argument("--out", type=Path, default=None, help="output folder (default out/sweeps/STEM)")
+    p.add_argument(
+        "--executor",
+        choices=("serial", "processes", "dask"),
+        default="processes",
+        help="where the chunks run (default: local processes, one per core)",
+    )
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="Dask scheduler, e.g. tcp://host:8786 (implies --executor dask)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an interrupted sweep in --out instead of starting again",
+    )
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="exact local sensitivities of one run (AD through the simulation), tornado chart",
+        description="Derivatives and elasticities of a run's outputs with respect to every "
+        "numeric input, by automatic differentiation through the Euler-Cromer simulation "
+        "(CasADi), the termination event located within its step.",
+    )  # fmt: skip
+    add_problem_arguments(p)
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default out/sensitivity/STEM)")  # fmt: skip
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="also compare every derivative with central finite differences",
+    )
+    p.add_argument("--no-figures", action="store_true", help="skip the tornado chart")
+    p.set_defaults(func=_cmd_sensitivity)

@@ -1,0 +1,134 @@
+"""Execution engines for sweeps: serial, local processes, Dask distributed.
+
+Each engine maps a picklable function over chunks of runs and yields the
+results *in chunk order* whatever order they finish in, so that
+``results.csv`` is the same file for every engine (and an interrupted sweep
+leaves a complete prefix of it behind).  At most ``2 × workers`` chunks are in
+flight at a time.
+
+Dask is optional (``pip install lunge-ocp[distributed]``) and imported only
+when asked for.  ``scheduler=None`` starts a :class:`dask.distributed.LocalCluster`
+on loopback; ``scheduler="tcp://host:8786"`` uses the user's cluster, whose
+workers need ``lunge_ocp`` installed (each compiles the batch kernel once into
+its own cache).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+__all__ = ["EXECUTORS", "make_executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor"]
+
+EXECUTORS = ("serial", "processes", "dask")
+
+
+class SerialExecutor:
+    """Everything in this process, one chunk after another."""
+
+    name = "serial"
+    workers = 1
+
+    def map_ordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        for task in tasks:
+            yield fn(task)
+
+    def close(self) -> None:
+        pass
+
+
+def _default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover
+        return max(1, os.cpu_count() or 1)
+
+
+def _ordered(submit: Callable[[Any], Any], result: Callable[[Any], Any], tasks: Iterable[Any],
+             window: int) -> Iterator[Any]:  # fmt: skip
+    pending: deque[Any] = deque()
+    it = iter(tasks)
+    for task in it:
+        pending.append(submit(task))
+        if len(pending) >= window:
+            break
+    while pending:
+        head = pending.popleft()
+        value = result(head)
+        for task in it:
+            pending.append(submit(task))
+            break
+        yield value
+
+
+class ProcessExecutor:
+    """A pool of local worker processes (one per core by default)."""
+
+    name = "processes"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers or _default_workers()
+        # fork: workers inherit the already loaded batch kernel and imports (fast start);
+        # elsewhere the default start method works too, only slower to start.
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+
+    def map_ordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        return _ordered(lambda t: self._pool.submit(fn, t), lambda f: f.result(), tasks,
+                        2 * self.workers)  # fmt: skip
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    """``dask.distributed``: a scheduler address, or a LocalCluster on loopback."""
+
+    name = "dask"
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError as exc:  # pragma: no cover - exercised without dask
+            raise RuntimeError(
+                "the dask executor needs dask.distributed: pip install 'lunge-ocp[distributed]'"
+            ) from exc
+        self._cluster = None
+        if scheduler:
+            self._client = Client(scheduler)
+            info = self._client.scheduler_info()
+            self.workers = max(1, len(info.get("workers", {})))
+        else:
+            self.workers = workers or _default_workers()
+            self._cluster = LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address=None,
+            )  # fmt: skip
+            self._client = Client(self._cluster)
+
+    def map_ordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        return _ordered(lambda t: self._client.submit(fn, t, pure=False), lambda f: f.result(),
+                        tasks, 2 * self.workers)  # fmt: skip
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(name: str, workers: int | None = None, scheduler: str | None = None) -> Any:
+    """An engine by name (``serial``, ``processes``, ``dask``)."""
+    if scheduler and name != "dask":
+        name = "dask"  # an address only makes sense for Dask
+    if name == "serial":
+        return SerialExecutor()
+    if name == "processes":
+        return ProcessExecutor(workers)
+    if name == "dask":
+        return DaskExecutor(workers, scheduler)
+    raise ValueError(f"executor {name!r}: expected one of {', '.join(EXECUTORS)}")

@@ -1,0 +1,395 @@
+"""Run a sweep end to end: chunks of runs, ``results.csv`` appended chunk by chunk, resumable.
+
+The output folder of a sweep is the one exception to the package's
+"complete or absent" rule (:func:`lunge_ocp.output.atomic_directory`):
+``results.csv`` grows chunk by chunk, in run order, each chunk flushed when
+it is written, so an interrupted sweep keeps every finished chunk and
+``--resume`` carries on from the first missing run (a half-written last line
+is cut off first).  ``sweep_state.json`` holds a fingerprint of the design
+and the base problem; resuming a folder made by a different sweep is refused.
+The other files — ``summary.json``, indices, figures — are written at the
+end, each atomically.
+
+``results.csv``: one row per run — ``run`` (0-based index in the design),
+the inputs (columns named by their problem paths), the outputs, and
+``error`` (empty unless the run failed; then ``termination`` is ``failed``).
+Numbers are written with Python's shortest round-trip ``repr``, so the file
+is byte-identical whatever the executor and loads exactly with
+``numpy.genfromtxt(..., names=True, delimiter=",")`` or ``pandas.read_csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..output import write_json
+from ..problem import ProblemError
+from .design import RunBuilder, SweepPlan
+
+__all__ = ["run_sweep", "evaluate_chunk", "read_results", "ProgressBar"]
+
+STATE_FILE = "sweep_state.json"
+RESULTS = "results.csv"
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr (only when it is a terminal, unless forced)."""
+
+    def __init__(
+        self, total: int, label: str = "", enabled: bool | None = None, stream: Any = None
+    ):
+        self.total = max(1, total)
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.start = time.perf_counter()
+        self.done = 0
+
+    def update(self, done: int) -> None:
+        self.done = done
+        if not self.enabled:
+            return
+        frac = min(1.0, done / self.total)
+        width = 30
+        fill = int(round(frac * width))
+        elapsed = time.perf_counter() - self.start
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else float("nan")
+        self.stream.write(
+            f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} "
+            f"{frac:6.1%} {rate:,.0f} runs/s ETA {eta:5.1f} s "
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return str(v)
+
+
+def header(plan: SweepPlan) -> list[str]:
+    return ["run", *plan.paths, *[o for o in plan.outputs], "error"]
+
+
+def make_task(plan: SweepPlan, start: int, stop: int, backend: str, threads: int) -> dict[str, Any]:
+    """Everything a worker needs for one chunk (plain, picklable data)."""
+    return {
+        "kind": plan.kind,
+        "base_raw": plan.base_raw,
+        "source": str(plan.base_path),
+        "paths": plan.set_paths,
+        "outputs": plan.outputs,
+        "start": start,
+        "values": plan.values[start:stop],
+        "set_values": plan.set_values(plan.values[start:stop]),
+        "backend": backend,
+        "threads": threads,
+    }
+
+
+def evaluate_chunk(task: dict[str, Any]) -> dict[str, Any]:
+    """Simulate one chunk of runs; return its CSV text and counts.
+
+    Runs are validated (see :class:`~lunge_ocp.sweep.design.RunBuilder`) and
+    batched by group; a group whose simulation raises records the error on
+    each of its runs and the chunk goes on.
+    """
+    from ..simulate import Termination
+    from .batch import simulate_batch
+
+    values = np.asarray(task["values"], float)
+    n = len(values)
+    outputs: list[str] = task["outputs"]
+    # Text of every cell, built column-wise (formatting dominates otherwise).
+    cols: dict[str, list[str]] = {o: [""] * n for o in outputs}
+    errors: list[str | None] = [None] * n
+    builder = RunBuilder(task["base_raw"], task["source"], task["paths"])
+    for g in builder.groups(np.asarray(task.get("set_values", values), float)):
+        for r, e in zip(g.rows, g.errors):
+            errors[r] = e
+        if g.problem is None or not np.any(g.valid):
+            continue
+        rows = g.rows[g.valid].tolist()
+        pr = g.problem
+        try:
+            res = simulate_batch(
+                pr.to_parameters(), g.fields, pr.numerics.dt_s, n=len(rows),
+                work_new_displacement=pr.numerics.work_displacement == "new",
+                backend=task["backend"], threads=task["threads"],
+            )  # fmt: skip
+        except Exception as exc:  # noqa: BLE001 - a failing run is data, not a crash
+            for r in rows:
+                errors[r] = f"{type(exc).__name__}: {exc}"
+            continue
+        names = {int(t): t.name for t in Termination}
+        for o in outputs:
+            if o == "termination":
+                text = [names[c] for c in res["termination"].tolist()]
+            elif o == "steps":
+                text = [str(int(v)) for v in res["steps"].tolist()]
+            else:
+                text = [repr(v) for v in np.asarray(res[o], float).tolist()]
+            col = cols[o]
+            for r, v in zip(rows, text):
+                col[r] = v
+    for i, e in enumerate(errors):
+        if e is not None:
+            for o in outputs:
+                cols[o][i] = "failed" if o == "termination" else ""
+    inputs = [[repr(v) for v in values[:, j].tolist()] for j in range(values.shape[1])]
+    start = task["start"]
+    lines = []
+    for i in range(n):
+        cells = [str(start + i), *[c[i] for c in inputs], *[cols[o][i] for o in outputs],
+                 _csv_cell(errors[i] or "")]  # fmt: skip
+        lines.append(",".join(cells))
+    text = "\n".join(lines) + ("\n" if lines else "")
+    return {"start": start, "n": n, "text": text, "failed": sum(e is not None for e in errors)}
+
+
+def _csv_cell(text: str) -> str:
+    """A CSV field, quoted as the csv module would (minimal quoting)."""
+    if any(c in text for c in ',"\n\r'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def _completed_rows(path: Path) -> int:
+    """Complete data rows of a results file; a partial last line is cut off."""
+    data = path.read_bytes()
+    cut = data.rfind(b"\n") + 1
+    if cut != len(data):
+        with open(path, "r+b") as fh:
+            fh.truncate(cut)
+    return max(0, data[:cut].count(b"\n") - 1)
+
+
+def run_sweep(
+    plan: SweepPlan,
+    out: str | Path,
+    executor: str = "processes",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool | None = None,
+    figures: bool = True,
+    on_chunk: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
+    """Run ``plan`` into the folder ``out``; return the summary (also ``summary.json``).
+
+    ``on_chunk(rows_done)`` is called after each chunk is on disk (tests use
+    it to interrupt a sweep).
+    """
+    from .batch import compiled_available, get_kernel
+    from .executors import make_executor
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = out / RESULTS
+    state_path = out / STATE_FILE
+    fingerprint = plan.fingerprint()
+    done = 0
+    if resume and results.exists() and state_path.exists():
+        state = json.loads(state_path.read_text())
+        if state.get("fingerprint") != fingerprint:
+            raise ProblemError(
+                str(out),
+                "--resume",
+                state.get("sweep"),
+                "a folder written by this same sweep (design or base problem differ)",
+            )
+        done = _completed_rows(results)
+    else:
+        with open(results, "w", encoding="utf-8", newline="") as fh:
+            csv.writer(fh, lineterminator="\n").writerow(header(plan))
+    _write_inputs(plan, out, fingerprint)
+
+    if plan.kind == "ocp":
+        from .ocp_sweep import run_ocp_runs
+
+        t0 = time.perf_counter()
+        n_new = run_ocp_runs(plan, results, done, progress)
+        wall = time.perf_counter() - t0
+        executor_name, n_workers = "serial", 1
+    else:
+        backend = plan.spec.backend
+        if backend == "auto":
+            backend = "compiled" if compiled_available() else "numpy"
+        engine = make_executor(executor, workers, scheduler)
+        # Serial uses this process's cores through the kernel's threads; the
+        # parallel engines give each worker one core.
+        threads = 0 if engine.name == "serial" else 1
+        if backend == "compiled":
+            # Build (or load) the kernel before workers fork, so they inherit it.
+            from .batch import default_threads
+
+            p0 = plan.base_problem.to_parameters()
+            get_kernel(p0, plan.base_problem.numerics.dt_s,
+                       plan.base_problem.numerics.work_displacement == "new",
+                       ventral_off=plan.base_problem.whale.ventral_length_max_m is None
+                       and "whale.ventral_length_max_m" not in plan.paths)  # fmt: skip
+            if threads == 0:
+                threads = default_threads()
+        threads = max(1, threads)
+        size = plan.spec.chunk_size
+        tasks = (make_task(plan, a, min(plan.n_runs, a + size), backend, threads)
+                 for a in range(done, plan.n_runs, size))  # fmt: skip
+        bar = ProgressBar(plan.n_runs, plan.name, progress)
+        bar.update(done)
+        t0 = time.perf_counter()
+        n_new = 0
+        try:
+            with open(results, "a", encoding="utf-8", newline="") as fh:
+                for res in engine.map_ordered(evaluate_chunk, tasks):
+                    fh.write(res["text"])
+                    fh.flush()
+                    n_new += res["n"]
+                    bar.update(done + n_new)
+                    if on_chunk is not None:
+                        on_chunk(done + n_new)
+        finally:
+            bar.close()
+            engine.close()
+        wall = time.perf_counter() - t0
+        executor_name, n_workers = engine.name, engine.workers
+    return finish(plan, out, wall, n_new, executor_name, n_workers, figures)
+
+
+def _write_inputs(plan: SweepPlan, out: Path, fingerprint: str) -> None:
+    """The sweep file, its resolved base problem and the state, beside the results."""
+    src = Path(plan.source)
+    if src.is_file():
+        shutil.copyfile(src, out / "sweep.yaml")
+    write_json(
+        out / "sweep_resolved.json", {"sweep": plan.sweep_raw, "base_problem": plan.base_raw}
+    )
+    _atomic_json(out / STATE_FILE, {"sweep": plan.name, "fingerprint": fingerprint,
+                                    "runs": plan.n_runs, "source": plan.source})  # fmt: skip
+
+
+def _atomic_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    write_json(tmp, data)
+    os.replace(tmp, path)
+
+
+_TEXT_COLUMNS = ("termination", "status", "error")
+
+
+def read_results(path: str | Path) -> dict[str, np.ndarray]:
+    """``results.csv`` as columns: numeric ones as float arrays, others as string arrays."""
+    with open(path, encoding="utf-8", newline="") as fh:
+        rows = list(csv.reader(fh))
+    names, body = rows[0], rows[1:]
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(names):
+        col = [r[j] if j < len(r) else "" for r in body]
+        if name in _TEXT_COLUMNS:
+            out[name] = np.array(col, dtype=object)
+            continue
+        try:
+            out[name] = np.array([float(v) if v != "" else np.nan for v in col], float)
+        except ValueError:
+            out[name] = np.array(col, dtype=object)
+    return out
+
+
+def finish(plan: SweepPlan, out: Path, wall: float, n_new: int, executor: str, workers: int,
+           figures: bool = True) -> dict[str, Any]:  # fmt: skip
+    """Summary, indices and figures from the complete ``results.csv``."""
+    data = read_results(out / RESULTS)
+    n_rows = len(data["run"])
+    err = data.get("error")
+    failed = int(sum(1 for e in err if e)) if err is not None else 0
+    summary: dict[str, Any] = {
+        "name": plan.name,
+        "design": plan.spec.design,
+        "seed": plan.spec.seed,
+        "inputs": plan.paths,
+        "outputs": plan.outputs,
+        "runs": plan.n_runs,
+        "runs_written": n_rows,
+        "complete": n_rows == plan.n_runs,
+        "failures": failed,
+        "wall_s": wall,
+        "runs_this_session": n_new,
+        "runs_per_s": n_new / wall if wall > 0 else None,
+        "executor": executor,
+        "workers": workers,
+        "backend": plan.spec.backend if plan.kind == "simulation" else "ocp",
+    }
+    if "termination" in data:
+        counts: dict[str, int] = {}
+        for t in data["termination"]:
+            counts[str(t)] = counts.get(str(t), 0) + 1
+        summary["terminations"] = counts
+    if plan.spec.design in ("sobol", "morris") and n_rows == plan.n_runs:
+        summary["indices"] = _indices(plan, data, out)
+    _atomic_json(out / "summary.json", summary)
+    if figures:
+        from .plots import plot_sweep
+
+        summary["figures"] = plot_sweep(plan, data, out, summary.get("indices_table"))
+        summary.pop("indices_table", None)
+        _atomic_json(out / "summary.json", summary)
+    summary.pop("indices_table", None)
+    return summary
+
+
+def _indices(plan: SweepPlan, data: dict[str, np.ndarray], out: Path) -> str:
+    from ..output import write_json as _wj
+    from .indices import indices_rows, morris_indices, sobol_indices
+
+    problem = plan.salib_problem()
+    names = [o for o in plan.outputs if o in data and data[o].dtype != object]
+
+    def one(o: str) -> Any:
+        y = data[o]
+        try:
+            if plan.spec.design == "sobol":
+                s = plan.spec.sobol
+                return sobol_indices(problem, y, s.second_order, s.bootstrap, s.confidence,
+                                     plan.spec.seed)  # fmt: skip
+            m = plan.spec.morris
+            return morris_indices(problem, plan.values, y, m.levels, m.bootstrap, m.confidence,
+                                  plan.spec.seed)  # fmt: skip
+        except ValueError as exc:
+            return {"error": str(exc)}
+
+    # One thread per output: SALib's bootstrap is numpy work that releases the GIL, and
+    # each output has its own seeded generator, so the result does not depend on this.
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max(1, min(len(names), 4))) as pool:
+        table: dict[str, Any] = dict(zip(names, pool.map(one, names)))
+    name = f"{plan.spec.design}_indices"
+    _wj(out / f"{name}.json", table)
+    rows = indices_rows(table)
+    if rows:
+        keys = list(rows[0])
+        with open(out / f"{name}.csv", "w", encoding="utf-8", newline="") as fh:
+            w = csv.DictWriter(fh, keys, lineterminator="\n")
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: _fmt(v) for k, v in r.items()})
+    return f"{name}.json"
