@@ -36,6 +36,10 @@ __all__ = [
     "schema_reference",
     "schema_markdown",
     "set_by_path",
+    "get_by_path",
+    "field_info",
+    "field_bounds",
+    "PARAMETER_PATHS",
 ]
 
 WallLaw = Literal[tuple(WALL_FORCE_LAWS)]  # type: ignore[valid-type]
@@ -214,6 +218,33 @@ class Paper(_Section):
     reports: list[PaperReport] = Field(default_factory=list)
 
 
+#: Problem-file path → field of :class:`~lunge_ocp.model.BLFmParameters`, for every
+#: numeric input that :meth:`Problem.to_parameters` copies unchanged (a null
+#: ``whale.ventral_length_max_m`` becomes ``inf``).  Sweeps, sensitivities and the
+#: free parameters of an optimal-control problem address model inputs through it.
+PARAMETER_PATHS: dict[str, str] = {
+    "whale.mass_kg": "Mc",
+    "whale.frontal_area_m2": "frontal_area",
+    "whale.skull_width_m": "skull_width",
+    "whale.jaw_length_m": "jaw_length",
+    "whale.fill_length_m": "L_fill",
+    "whale.ventral_length_max_m": "L_ventral_max",
+    "water.density_kg_m3": "rho",
+    "drag.CD1": "CD1",
+    "drag.CD2": "CD2",
+    "drag.CD34": "CD34",
+    "drag.CDww": "CDww",
+    "wall_force.opening_gain": "gain_opening",
+    "wall_force.closing_gain": "gain_closing",
+    "thrust.opening_N": "thrust_opening",
+    "thrust.closing_N": "thrust_closing",
+    "initial.speed_m_s": "Vc0",
+    "initial.buffer_mass_kg": "buffer_mass",
+    "stages.ejection_area_fraction": "ejection_area_fraction",
+    "numerics.speed_limit_m_s": "speed_limit",
+}
+
+
 class Problem(_Section):
     """A forward-simulation problem: one run of the BLFm."""
 
@@ -263,36 +294,22 @@ class Problem(_Section):
 
     def to_parameters(self) -> BLFmParameters:
         """The numbers the physics needs, in SI units."""
-        w = self.whale
+        numeric = {
+            name: get_by_path(self, path) for path, name in PARAMETER_PATHS.items()
+        }
+        if numeric["L_ventral_max"] is None:
+            numeric["L_ventral_max"] = math.inf
         return BLFmParameters(
             mouth=self.mouth_area(),
-            Mc=w.mass_kg,
-            rho=self.water.density_kg_m3,
-            frontal_area=w.frontal_area_m2,
-            skull_width=w.skull_width_m,
-            jaw_length=w.jaw_length_m,
-            L_fill=w.fill_length_m,
-            L_ventral_max=math.inf if w.ventral_length_max_m is None else w.ventral_length_max_m,
-            CD1=self.drag.CD1,
-            CD2=self.drag.CD2,
-            CD34=self.drag.CD34,
-            CDww=self.drag.CDww,
+            **numeric,
             wall_law=self.wall_force.law,
-            gain_opening=self.wall_force.opening_gain,
-            gain_closing=self.wall_force.closing_gain,
-            thrust_opening=self.thrust.opening_N,
-            thrust_closing=self.thrust.closing_N,
             pre_duration=self.pre_engulfment.duration_s if self.has_pre else 0.0,
             pre_thrust_starts=tuple(self.thrust.pre_engulfment.start_s),
             pre_thrust_values=tuple(self.thrust.pre_engulfment.force_N),
             engulfment=self.has_engulfment,
-            Vc0=self.initial.speed_m_s,
-            buffer_mass=self.initial.buffer_mass_kg,
-            ejection_area_fraction=self.stages.ejection_area_fraction,
             ejection_below=self.stages.ejection_when == "below",
             cavity_shape=self.mouth.cavity_shape,
             gape_coeffs_deg=tuple(self.mouth.gape_polynomial_deg),
-            speed_limit=self.numerics.speed_limit_m_s,
         )
 
     def resolved(self) -> dict[str, Any]:
@@ -352,6 +369,27 @@ def load_raw(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     if not parent_path.is_file():
         raise ProblemError(shown, "extends", parent, "an existing problem file (file not found)")
     return _merge(load_raw(parent_path, (*_chain, real)), data)
+
+
+_MISSING = object()
+
+
+def get_by_path(data: Any, dotted: str, default: Any = _MISSING) -> Any:
+    """``data[a][b][c]`` (or attribute ``.a.b.c`` of a validated problem) for ``"a.b.c"``.
+
+    A missing key returns ``default`` when one is given, else raises ``KeyError``.
+    """
+    node = data
+    for key in dotted.split("."):
+        if isinstance(node, dict) and key in node:
+            node = node[key]
+        elif isinstance(node, BaseModel) and key in type(node).model_fields:
+            node = getattr(node, key)
+        elif default is not _MISSING:
+            return default
+        else:
+            raise KeyError(dotted)
+    return node
 
 
 def set_by_path(data: dict[str, Any], dotted: str, value: Any) -> None:
@@ -442,6 +480,33 @@ def _allowed_keys(model: type[BaseModel], loc: list[str]) -> list[str]:
     if isinstance(node, type) and issubclass(node, BaseModel):
         return sorted(node.model_fields)
     return []
+
+
+def field_info(path: str, model: type[BaseModel] = Problem) -> Any:
+    """The pydantic ``FieldInfo`` of a dotted field path, or ``None`` if there is none."""
+    node: Any = model
+    info = None
+    for key in path.split("."):
+        fields_ = getattr(node, "model_fields", None)
+        if fields_ is None or key not in fields_:
+            return None
+        info = fields_[key]
+        node = _inner_model(info.annotation)
+    return info
+
+
+_BOUND_SYMBOLS = (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤"))
+
+
+def field_bounds(info: Any) -> list[tuple[str, float]]:
+    """The ``gt``/``ge``/``lt``/``le`` constraints of a field, e.g. ``[("gt", 0.0)]``."""
+    out: list[tuple[str, float]] = []
+    for meta in getattr(info, "metadata", ()):
+        for attr, _ in _BOUND_SYMBOLS:
+            v = getattr(meta, attr, None)
+            if v is not None:
+                out.append((attr, float(v)))
+    return out
 
 
 def _inner_model(annotation: Any) -> Any:
@@ -541,12 +606,8 @@ def schema_reference(model: type[BaseModel] = Problem, prefix: str = "") -> list
         ):
             rows.extend(schema_reference(inner, path + "."))
             continue
-        bounds = []
-        for meta in info.metadata:
-            for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
-                v = getattr(meta, attr, None)
-                if v is not None:
-                    bounds.append(f"{sym} {v:g}")
+        symbols = dict(_BOUND_SYMBOLS)
+        bounds = [f"{symbols[attr]} {v:g}" for attr, v in field_bounds(info)]
         default = info.get_default(call_default_factory=True)
         if isinstance(default, BaseModel):
             default = default.model_dump()

@@ -25,7 +25,7 @@ from .api import simulate
 from .model import overdraining_thresholds
 from .output import atomic_directory, write_json
 from .plots import plot_overview
-from .problem import PaperReport, Problem, ProblemError, load_problem
+from .problem import PaperReport, Problem, ProblemError, get_by_path, load_problem
 from .result import SimulationResult
 
 __all__ = ["reproduce", "METRICS", "evaluate_report", "Report", "ReportRow"]
@@ -79,12 +79,7 @@ def quantity(result: SimulationResult, name: str) -> Any:
     """The value of a report quantity for one result."""
     if name in METRICS:
         return METRICS[name](result)
-    node: Any = result.summary()
-    for key in name.split("."):
-        if not isinstance(node, dict) or key not in node:
-            raise KeyError(name)
-        node = node[key]
-    return node
+    return get_by_path(result.summary(), name)
 
 
 @dataclass

@@ -34,6 +34,7 @@ from typing import Any, Literal
 from pydantic import Field, model_validator
 
 from ..problem import (
+    PARAMETER_PATHS,
     Problem,
     ProblemError,
     _Section,
@@ -59,19 +60,16 @@ WALL_PARAMETRISATIONS: dict[str, str] = {
     "dynamic_pressure": "dynamic_pressure",
 }
 
-#: Problem-file path of a model input that may be declared free → field of BLFmParameters.
+#: Problem-file path of a model input that may be declared free → field of BLFmParameters
+#: (a subset of the package's one map, :data:`lunge_ocp.problem.PARAMETER_PATHS`).
 FREE_PARAMETER_FIELDS: dict[str, str] = {
-    "drag.CD1": "CD1",
-    "drag.CD2": "CD2",
-    "drag.CD34": "CD34",
-    "drag.CDww": "CDww",
-    "whale.mass_kg": "Mc",
-    "water.density_kg_m3": "rho",
-    "wall_force.opening_gain": "gain_opening",
-    "wall_force.closing_gain": "gain_closing",
-    "thrust.opening_N": "thrust_opening",
-    "thrust.closing_N": "thrust_closing",
-}
+    path: PARAMETER_PATHS[path]
+    for path in (
+        "drag.CD1", "drag.CD2", "drag.CD34", "drag.CDww", "whale.mass_kg",
+        "water.density_kg_m3", "wall_force.opening_gain", "wall_force.closing_gain",
+        "thrust.opening_N", "thrust.closing_N",
+    )
+}  # fmt: skip
 
 Bounds = list[float]
 

@@ -39,14 +39,19 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..problem import (
+    PARAMETER_PATHS,
     Problem,
     ProblemError,
     _to_problem_error,
     apply_overrides,
+    field_bounds,
+    field_info,
+    get_by_path,
     load_raw,
     set_by_path,
     validate_problem,
 )
+from .batch import OUTPUT_NAMES
 
 __all__ = [
     "PATH_TO_FIELD",
@@ -62,47 +67,13 @@ __all__ = [
 
 #: Problem-file path → field of :class:`~lunge_ocp.model.BLFmParameters` for the
 #: numeric inputs the batched simulator varies without re-validating a whole
-#: problem per run (``to_parameters`` copies each of them unchanged; a null
-#: ``ventral_length_max_m`` is ``inf``).  Any other numeric path (``numerics.dt_s``,
-#: ``pre_engulfment.duration_s``, ...) works too: runs are then grouped by its value.
-PATH_TO_FIELD: dict[str, str] = {
-    "whale.mass_kg": "Mc",
-    "whale.frontal_area_m2": "frontal_area",
-    "whale.skull_width_m": "skull_width",
-    "whale.jaw_length_m": "jaw_length",
-    "whale.fill_length_m": "L_fill",
-    "whale.ventral_length_max_m": "L_ventral_max",
-    "water.density_kg_m3": "rho",
-    "drag.CD1": "CD1",
-    "drag.CD2": "CD2",
-    "drag.CD34": "CD34",
-    "drag.CDww": "CDww",
-    "wall_force.opening_gain": "gain_opening",
-    "wall_force.closing_gain": "gain_closing",
-    "thrust.opening_N": "thrust_opening",
-    "thrust.closing_N": "thrust_closing",
-    "initial.speed_m_s": "Vc0",
-    "initial.buffer_mass_kg": "buffer_mass",
-    "stages.ejection_area_fraction": "ejection_area_fraction",
-    "numerics.speed_limit_m_s": "speed_limit",
-}
+#: problem per run (the package's one map, :data:`lunge_ocp.problem.PARAMETER_PATHS`).
+#: Any other numeric path (``numerics.dt_s``, ``pre_engulfment.duration_s``, ...)
+#: works too: runs are then grouped by its value.
+PATH_TO_FIELD: dict[str, str] = PARAMETER_PATHS
 
 #: Outputs of a simulation run (columns of ``results.csv``); ``work_J.thrust`` etc. are aliases.
-SIM_OUTPUTS = (
-    "termination",
-    "L_end_m",
-    "Mw_end_kg",
-    "Mw_max_kg",
-    "t_end_s",
-    "Vc_end_m_s",
-    "Vw_end_m_s",
-    "work_thrust_J",
-    "work_shape_drag_J",
-    "work_engulfment_drag_J",
-    "work_drag_total_J",
-    "work_total_J",
-    "steps",
-)
+SIM_OUTPUTS = ("termination", *OUTPUT_NAMES)
 #: Outputs of an optimal-control run.
 OCP_OUTPUTS = (
     "status",
@@ -367,12 +338,7 @@ _MISSING = object()
 
 
 def _get_path(data: Any, dotted: str) -> Any:
-    node = data
-    for key in dotted.split("."):
-        if not isinstance(node, dict) or key not in node:
-            return _MISSING
-        node = node[key]
-    return node
+    return get_by_path(data, dotted, _MISSING)
 
 
 def _axis(inp: InputSpec, base_value: Any) -> np.ndarray:
@@ -438,31 +404,7 @@ def _expand(
 
 def _schema_bounds(path: str) -> list[tuple[str, float]]:
     """The ``gt/ge/lt/le`` constraints of a Problem field, from the schema itself."""
-    model: Any = Problem
-    info = None
-    for key in path.split("."):
-        fields_ = getattr(model, "model_fields", None)
-        if fields_ is None or key not in fields_:
-            return []
-        info = fields_[key]
-        model = _inner(info.annotation)
-    out = []
-    for meta in info.metadata if info is not None else ():
-        for attr in ("gt", "ge", "lt", "le"):
-            v = getattr(meta, attr, None)
-            if v is not None:
-                out.append((attr, float(v)))
-    return out
-
-
-def _inner(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()):
-        inner = _inner(arg)
-        if isinstance(inner, type) and issubclass(inner, BaseModel):
-            return inner
-    return annotation
+    return field_bounds(field_info(path))
 
 
 def _in_bounds(values: np.ndarray, bounds: list[tuple[str, float]]) -> np.ndarray:

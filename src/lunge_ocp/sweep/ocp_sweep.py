@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from ..problem import get_by_path
 from .design import PATH_TO_FIELD, SweepPlan
 
 __all__ = ["run_ocp_runs", "objective_sensitivity", "ocp_sensitivity_command"]
@@ -132,7 +133,7 @@ def objective_sensitivity(problem: Any, rel_step: float = 1e-6,
                            "derivatives": {}, "elasticities": {}, "values": {}}  # fmt: skip
     chosen = list(paths) if paths is not None else list(PATH_TO_FIELD)
     for path in chosen:
-        base_value = _get(resolved, path)
+        base_value = get_by_path(resolved, path, None)
         if base_value is None or not isinstance(base_value, (int, float)):
             continue
         h = rel_step * max(abs(float(base_value)), 1.0)
@@ -178,15 +179,6 @@ def _copy(d: Any) -> Any:
     import copy
 
     return copy.deepcopy(d)
-
-
-def _get(data: Any, dotted: str) -> Any:
-    node = data
-    for key in dotted.split("."):
-        if not isinstance(node, dict) or key not in node:
-            return None
-        node = node[key]
-    return node
 
 
 def ocp_sensitivity_command(path: Path, overrides: Sequence[str], out: Path,
