@@ -148,9 +148,10 @@ def run_bench(problems_dir: Path, baseline: bool = False,
         report["baseline_opti"] = [baseline_opti(problems_dir / "min_energy_shove.yaml", n)
                                    for n in (60, 120)]
     try:
-        from ..sweep.bench import batch_rows  # type: ignore[import-not-found]
+        from ..sweep.bench import batch_rows, sobol_rows  # type: ignore[import-not-found]
     except ImportError:
         pass
     else:
         report["batch"] = batch_rows()
+        report["sobol"] = sobol_rows()
     return report

@@ -47,8 +47,23 @@ __all__ = ["Mesh", "Transcription", "solve_ocp", "collocation_coefficients", "PH
 #: Phase name → code in solution.csv (the simulator's stage codes of the same stretch).
 PHASE_CODES = {"pre": 1, "opening": 2, "closing": 3}
 STATES = ("Vc", "Vw", "L", "Mw")
-#: Nominal magnitudes that scale the variables (why: the raw NLP mixes 1 m/s and 40 000 kg).
-NOMINAL = {"Vc": 3.0, "Vw": 3.0, "L": 8.0, "Mw": 4.0e4}
+
+
+def nominal_scales(p: BLFmParameters) -> dict[str, float]:
+    """Typical magnitudes that scale the states (why: the raw NLP mixes 1 m/s and 40 t).
+
+    Taken from the whale itself, so that another species is scaled as well:
+    speeds by the initial speed, ``L`` by ``L_fill``, ``Mw`` by half a cavity
+    of ``Amax`` over ``L_fill`` (36 t for the reference fin whale, which fills
+    with 37–52 t).
+    """
+    v = max(float(p.Vc0), 1.0)
+    return {
+        "Vc": v,
+        "Vw": v,
+        "L": float(p.L_fill),
+        "Mw": 0.5 * float(p.rho) * float(p.A_max) * float(p.L_fill),
+    }
 
 IPOPT_STATUS_CONVERGED = {
     "Solve_Succeeded": "converged",
@@ -249,6 +264,7 @@ class Transcription:
                       for name, d in per_phase.items()}
         self.meshes = build_meshes(problem, intervals, factor)
         self.base = problem.to_parameters()
+        self.nominal = nominal_scales(self.base)
         self.law = WALL_PARAMETRISATIONS[o.controls.wall.parametrisation]
         self.v = _Vars()
         self.c = _Cons()
@@ -314,7 +330,7 @@ class Transcription:
             if first and mesh.name == "opening" and cons.opening_speed.enabled:
                 lo, hi = cons.opening_speed.bounds_m_s
                 g0 = self.guess.states(mesh, times[:1])["Vc"][0]
-                ph.opening_speed_var = v.add("Vc(0)", 1, NOMINAL["Vc"], lo, hi, g0)[0]
+                ph.opening_speed_var = v.add("Vc(0)", 1, self.nominal["Vc"], lo, hi, g0)[0]
             # Nodes 1.. of every state, node-major (the node-0 column comes from elsewhere).
             gvals = self.guess.states(mesh, times[1:])
             lbs, ubs, gs, noms = [], [], [], []
@@ -327,7 +343,7 @@ class Transcription:
                     lbs.append(lo)
                     ubs.append(hi)
                     gs.append(gvals[name][i])
-                    noms.append(NOMINAL[name])
+                    noms.append(self.nominal[name])
             start = len(v)
             for name_i, (lo, hi, g, nm) in enumerate(zip(lbs, ubs, gs, noms)):
                 v.add(f"{names[name_i % len(names)]}_{mesh.name}_node{name_i // len(names) + 1}",
@@ -402,16 +418,16 @@ class Transcription:
                                       CASADI)
             # Scaled by the nominals; eq. 3.2 stays multiplied by Mw (implicit, never ÷ Mw).
             res = ca.vertcat(
-                (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * NOMINAL["Vc"]),
-                (xp[1] * dyn.m_water - h * dyn.f_water) / (NOMINAL["Mw"] * NOMINAL["Vw"]),
-                (xp[2] - h * (vc - vw)) / NOMINAL["L"],
-                (xp[3] - h * dyn.inflow) / NOMINAL["Mw"],
+                (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * self.nominal["Vc"]),
+                (xp[1] * dyn.m_water - h * dyn.f_water) / (self.nominal["Mw"] * self.nominal["Vw"]),
+                (xp[2] - h * (vc - vw)) / self.nominal["L"],
+                (xp[3] - h * dyn.inflow) / self.nominal["Mw"],
             )
             q = ca.vertcat(u_t * vc, f_bc * vc, f_bc * (vc - vw), dyn.F_SD * vc,
                            u_t * u_t + f_bc * f_bc)
         else:
             dyn = pre_engulfment_dynamics(p, vc, u_t, CASADI)
-            res = (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * NOMINAL["Vc"])
+            res = (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * self.nominal["Vc"])
             q = ca.vertcat(u_t * vc, 0.0, 0.0, dyn.F_SD * vc, u_t * u_t)
         return ca.Function(f"colloc_{phase}", [x, xp, u_t, u_w, area, h, theta], [res, q])
 
@@ -493,7 +509,7 @@ class Transcription:
                 starts = X[:, [(k + 1) * ph.stride for k in range(m.n)]]
                 for i, name in enumerate(ph.names):
                     c.add(f"continuity {name} ({m.name})", (starts[i, :] - ends[i, :])
-                          / NOMINAL[name], 0.0, 0.0, 1.0, "scaled")
+                          / self.nominal[name], 0.0, 0.0, 1.0, "scaled")
             if m.name != "pre" and cons.no_ejection.enabled:
                 no_ej.append((X[1, 1:] - X[0, 1:]).T)
             ph.area = area
@@ -502,8 +518,8 @@ class Transcription:
         if no_ej:
             e = ca.vertcat(*no_ej)
             if "no_ejection" in sl:
-                e = e - NOMINAL["Vc"] * sl["no_ejection"]
-            c.add("no ejection Vw <= Vc", e, -math.inf, 0.0, NOMINAL["Vc"], "m/s")
+                e = e - self.nominal["Vc"] * sl["no_ejection"]
+            c.add("no ejection Vw <= Vc", e, -math.inf, 0.0, self.nominal["Vc"], "m/s")
         # Terminal constraints at closure.
         last = self.phases[-1].X
         vc_end, vw_end, L_end, mw_end = (last[i, -1] for i in range(4))
@@ -514,20 +530,20 @@ class Transcription:
             rel = "=" if cons.fill.relation == "equal" else ">="
             e = L_end
             if "fill" in sl:
-                e = e + NOMINAL["L"] * sl["fill"][0]
+                e = e + self.nominal["L"] * sl["fill"][0]
                 if cons.fill.relation == "equal":
-                    e = e - NOMINAL["L"] * sl["fill"][1]
-            c.add(f"fill L(t_close) {rel} {target:g} m", e, target, ub, NOMINAL["L"], "m")
+                    e = e - self.nominal["L"] * sl["fill"][1]
+            c.add(f"fill L(t_close) {rel} {target:g} m", e, target, ub, self.nominal["L"], "m")
         if cons.reflux.enabled:
             e = vw_end - cons.reflux.ratio * vc_end
             if "reflux" in sl:
-                e = e + NOMINAL["Vc"] * sl["reflux"][0]
+                e = e + self.nominal["Vc"] * sl["reflux"][0]
             c.add(f"reflux Vw(t_close) >= {cons.reflux.ratio:g} Vc(t_close)",
-                  e, 0.0, math.inf, NOMINAL["Vc"], "m/s")
+                  e, 0.0, math.inf, self.nominal["Vc"], "m/s")
         if cons.mass.enabled and cons.mass.where == "end":
-            e = mw_end + (NOMINAL["Mw"] * sl["mass"][0] if "mass" in sl else 0.0)
+            e = mw_end + (self.nominal["Mw"] * sl["mass"][0] if "mass" in sl else 0.0)
             c.add(f"mass Mw(t_close) >= {cons.mass.kg:g} kg", e, cons.mass.kg, math.inf,
-                  NOMINAL["Mw"], "kg")
+                  self.nominal["Mw"], "kg")
         # Objective: weighted terms, each in J (or its own unit times a weight in J per unit).
         ob = o.objective
         terms = {name: quad[i] for i, name in enumerate(term_names)}
@@ -669,11 +685,11 @@ class Transcription:
         L_fill = float(self.base.L_fill)
         labels = {
             "fill": (f"fill L(t_close) {'=' if cons.fill.relation == 'equal' else '>='} "
-                     f"{cons.fill.fraction * L_fill:g} m", NOMINAL["L"], "m"),
+                     f"{cons.fill.fraction * L_fill:g} m", self.nominal["L"], "m"),
             "reflux": (f"reflux Vw(t_close) >= {cons.reflux.ratio:g} Vc(t_close)",
-                       NOMINAL["Vc"], "m/s"),
-            "mass": (f"mass Mw(t_close) >= {cons.mass.kg:g} kg", NOMINAL["Mw"], "kg"),
-            "no_ejection": ("no ejection Vw <= Vc", NOMINAL["Vc"], "m/s"),
+                       self.nominal["Vc"], "m/s"),
+            "mass": (f"mass Mw(t_close) >= {cons.mass.kg:g} kg", self.nominal["Mw"], "kg"),
+            "no_ejection": ("no ejection Vw <= Vc", self.nominal["Vc"], "m/s"),
         }
         out = []
         for key, r in self.slack_vars.items():

@@ -17,9 +17,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["batch_rows"]
+__all__ = ["batch_rows", "sobol_rows"]
 
-_RUN = Path(__file__).resolve().parents[3] / "problems" / "potvin2009" / "run1040.yaml"
+_PROBLEMS = Path(__file__).resolve().parents[3] / "problems"
+_RUN = _PROBLEMS / "potvin2009" / "run1040.yaml"
+_SOBOL = _PROBLEMS / "sweeps" / "sobol_1040.yaml"
 
 
 def _base() -> Any:
@@ -71,6 +73,45 @@ def batch_rows(
     return rows
 
 
+def sobol_rows(samples: tuple[int, ...] = (1112,)) -> list[dict[str, Any]]:
+    """Rows ``{runs, wall_s, import_s, executor}``: a whole Sobol study, in process.
+
+    ``problems/sweeps/sobol_1040.yaml`` with ``sweep.samples = N`` (N (D + 2)
+    lunges; N = 1112 gives 10,008): loading the file, the Saltelli sample,
+    the batched simulation, ``results.csv`` and SALib's indices with their
+    bootstrap, without figures.  ``import_s`` is what importing SALib (and
+    with it scipy.stats and pandas) cost this process the first time: a fresh
+    command line pays it once on top of ``wall_s``.
+    """
+    import sys
+    import tempfile
+
+    if not _SOBOL.is_file():
+        return []
+    t0 = time.perf_counter()
+    fresh = "SALib.analyze.sobol" not in sys.modules
+    import SALib.analyze.sobol  # noqa: F401
+    import SALib.sample.sobol  # noqa: F401
+
+    import_s = time.perf_counter() - t0 if fresh else 0.0
+    from .design import load_sweep
+    from .runner import run_sweep
+
+    rows: list[dict[str, Any]] = []
+    for n in samples:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            plan = load_sweep(_SOBOL, [f"sweep.samples={n}"])
+            summary = run_sweep(plan, Path(tmp) / "sobol", executor="serial", progress=False,
+                                figures=False)
+            wall = time.perf_counter() - t0
+        rows.append({"runs": summary["runs"], "wall_s": round(wall, 4),
+                     "import_s": round(import_s, 4), "executor": "serial, batched"})  # fmt: skip
+    return rows
+
+
 if __name__ == "__main__":  # pragma: no cover
     for row in batch_rows():
+        print(row)
+    for row in sobol_rows():
         print(row)
