@@ -246,3 +246,29 @@ def test_sobol_sweep_writes_indices(tmp_path):
     assert summary["indices"] == "sobol_indices.json"
     assert (tmp_path / "o" / "sobol_indices.csv").is_file()
     assert (tmp_path / "o" / "sobol_indices.png").is_file()
+
+
+def test_sweep_killed_by_sigkill_resumes_from_the_command_line(tmp_path):
+    """A real SIGKILL after the first chunk is on disk, then `lunge-ocp sweep --resume`."""
+    import signal
+    import subprocess
+    import sys
+
+    path = _small(tmp_path)
+    plan = load_sweep(path)
+    run_sweep(plan, tmp_path / "full", executor="serial", progress=False, figures=False)
+    out = tmp_path / "killed"
+    script = (
+        "import os, signal, sys\n"
+        "from lunge_ocp.sweep.design import load_sweep\n"
+        "from lunge_ocp.sweep.runner import run_sweep\n"
+        "run_sweep(load_sweep(sys.argv[1]), sys.argv[2], executor='serial', progress=False,\n"
+        "          figures=False, on_chunk=lambda done: os.kill(os.getpid(), signal.SIGKILL))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script, str(path), str(out)], check=False)
+    assert proc.returncode == -signal.SIGKILL
+    assert (out / "results.csv").read_text().count("\n") == 1 + 5
+    code = main(["sweep", str(path), "--out", str(out), "--resume", "--executor", "serial",
+                 "--no-figures", "--quiet"])
+    assert code == 0
+    assert (out / "results.csv").read_text() == (tmp_path / "full" / "results.csv").read_text()

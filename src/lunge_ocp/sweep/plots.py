@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -91,10 +92,10 @@ def _plot_line(plan: Any, data: dict[str, np.ndarray], out: Path) -> list[str]:
     if term is not None:
         axes[0, 0].legend(title="termination", fontsize=8, loc="best")
     axes[-1, 0].set_xlabel(plan.labels[0])
-    fig.suptitle(
-        plan.spec.plot.title
-        or plan.name + (f": {plan.spec.design}" if plan.spec.design != "grid" else "")
+    title = plan.spec.plot.title or (
+        plan.name + (f": {plan.spec.design}" if plan.spec.design != "grid" else "")
     )
+    fig.suptitle(textwrap.fill(title, 70), fontsize=11)
     fig.tight_layout()
     fig.savefig(out / "sweep.png", dpi=120)
     plt.close(fig)
