@@ -6,7 +6,8 @@ lasts 10 s), so the paper's "13 s" is 3 s here.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -66,69 +67,64 @@ def _title(result: SimulationResult, what: str) -> str:
     return f"{name}: {what} — {result.termination.name}".strip(": ")
 
 
+@contextmanager
+def _figure(
+    result: SimulationResult, path: Path, what: str, ylabel: str, height: float = 4.5
+) -> Iterator[plt.Axes]:
+    """One time-series figure: stages shaded, labelled, titled, saved to ``path``."""
+    fig, ax = plt.subplots(figsize=(7.5, height))
+    _shade_stages(ax, result)
+    yield ax
+    ax.set_xlabel(_time_label(result))
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if ax.get_legend() is None:
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(_title(result, what), fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_speeds(result: SimulationResult, path: Path) -> None:
     """Whale and water speeds with the engulfed mass (figures 7–10)."""
     t = _time(result)
     s = result.series
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    _shade_stages(ax, result)
-    ax.plot(t, s["Vc"], "k--", label="Vc whale")
-    if result.params.engulfment:
-        ax.plot(t, s["Vw"], "k-", label="Vw engulfed water")
-    ax.set_xlabel(_time_label(result))
-    ax.set_ylabel("speed [m/s]")
-    ax.grid(alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    if result.params.engulfment:
-        ax2 = ax.twinx()
-        ax2.plot(t, s["Mw"] / 1000.0, color="0.55", lw=2, label="Mw engulfed mass")
-        ax2.set_ylabel("engulfed mass Mw [t]")
-        h2, l2 = ax2.get_legend_handles_labels()
-        handles, labels = handles + h2, labels + l2
-    ax.legend(handles, labels, loc="upper right", fontsize=8)
-    ax.set_title(_title(result, "speeds and engulfed mass"), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    what = "speeds and engulfed mass" if result.params.engulfment else "speed (stage 1)"
+    with _figure(result, path, what, "speed [m/s]") as ax:
+        ax.plot(t, s["Vc"], "k--", label="Vc whale")
+        if result.params.engulfment:
+            ax.plot(t, s["Vw"], "k-", label="Vw engulfed water")
+            # Mass on its own axis; one legend for both axes.
+            ax2 = ax.twinx()
+            ax2.plot(t, s["Mw"] / 1000.0, color="0.55", lw=2, label="Mw engulfed mass")
+            ax2.set_ylabel("engulfed mass Mw [t]")
+            h1, l1 = ax.get_legend_handles_labels()
+            h2, l2 = ax2.get_legend_handles_labels()
+            ax.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=8)
 
 
 def plot_forces(result: SimulationResult, path: Path) -> None:
     """Shape drag, engulfment drag, total drag and T + Fext (figure 11)."""
     t = _time(result)
     s = result.series
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    _shade_stages(ax, result)
-    ax.plot(t, s["F_SD"] / 1000, "k-", lw=0.8, label="shape drag F_SD")
-    if result.params.engulfment:
-        ax.plot(t, s["F_BC"] / 1000, "k-", lw=2.2, label="engulfment drag F_ED = F_BC")
-        ax.plot(t, (s["F_SD"] + s["F_BC"]) / 1000, "k--", label="total drag")
-        if np.any(s["F_ww"] > 0):
-            ax.plot(t, s["F_ww"] / 1000, color="tab:red", lw=0.8, label="water-to-water drag F_ww")
-    ax.plot(t, s["thrust"] / 1000, "k:", label="T + Fext")
-    ax.set_xlabel(_time_label(result))
-    ax.set_ylabel("force [kN]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(_title(result, "forces"), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with _figure(result, path, "forces", "force [kN]") as ax:
+        ax.plot(t, s["F_SD"] / 1000, "k-", lw=0.8, label="shape drag F_SD")
+        if result.params.engulfment:
+            ax.plot(t, s["F_BC"] / 1000, "k-", lw=2.2, label="engulfment drag F_ED = F_BC")
+            ax.plot(t, (s["F_SD"] + s["F_BC"]) / 1000, "k--", label="total drag")
+            if np.any(s["F_ww"] > 0):
+                ax.plot(
+                    t, s["F_ww"] / 1000, color="tab:red", lw=0.8, label="water-to-water drag F_ww"
+                )
+        ax.plot(t, s["thrust"] / 1000, "k:", label="T + Fext")
 
 
 def plot_total_drag(result: SimulationResult, path: Path) -> None:
     """Total drag coefficient ``C_total`` (eq. 3.7–3.8, figure 12)."""
-    t = _time(result)
-    fig, ax = plt.subplots(figsize=(7.5, 4.0))
-    _shade_stages(ax, result)
-    ax.plot(t, result.series["C_total"], "k-", label="C_total")
-    ax.set_xlabel(_time_label(result))
-    ax.set_ylabel("total drag coefficient C_total")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(_title(result, "total drag coefficient"), fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    label = "total drag coefficient C_total"
+    with _figure(result, path, "total drag coefficient", label, height=4.0) as ax:
+        ax.plot(_time(result), result.series["C_total"], "k-", label="C_total")
 
 
 def plot_simulation(result: SimulationResult, folder: Path) -> list[Path]:
