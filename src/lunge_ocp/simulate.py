@@ -26,7 +26,7 @@ model is never applied, so no NaN or inf is ever produced.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from enum import IntEnum
 from typing import Any
 
@@ -67,38 +67,34 @@ class Termination(IntEnum):
 #: Stage labels; 41 and 42 stand for 4.1 and 4.2.
 STAGE_CODES = {1: "1", 2: "2", 3: "3", 41: "4.1", 42: "4.2"}
 
-STATE_NAMES = (
-    "k",  # step counter
-    "Vc", "Vw", "Xc", "Xw", "Mw", "Mw_max",
-    "W_thrust", "W_sd", "W_ed",
-    "S_post", "L_tmax", "R_prev", "L_ventral",
-    "stage", "status",
-)  # fmt: skip
-
 
 @dataclass
 class StepState:
     """The state of every run of a batch (each attribute an array or a symbol)."""
 
-    k: Any
-    Vc: Any
-    Vw: Any
-    Xc: Any
-    Xw: Any
-    Mw: Any
-    Mw_max: Any
-    W_thrust: Any
-    W_sd: Any
-    W_ed: Any
-    S_post: Any
-    L_tmax: Any
-    R_prev: Any
-    L_ventral: Any
-    stage: Any
-    status: Any
+    k: Any  # steps taken; t = t0 + k·dt (no accumulated round-off)
+    Vc: Any  # whale speed, m/s
+    Vw: Any  # engulfed-water speed, m/s
+    Xc: Any  # whale position, m
+    Xw: Any  # leading slug position, m (L = Xc − Xw)
+    Mw: Any  # water meter, kg
+    Mw_max: Any  # its running maximum, kg
+    W_thrust: Any  # work of T + Fext, J
+    W_sd: Any  # work of shape drag, J
+    W_ed: Any  # work of engulfment drag, J
+    S_post: Any  # eq. A4: outline of the slugs behind the joint, up to t_max, m
+    L_tmax: Any  # L at t_max (eq. A4), m
+    R_prev: Any  # cavity radius at t (for dR in eq. A4), m
+    L_ventral: Any  # ventral outline length, m
+    stage: Any  # 1, 2, 3, 41, 42
+    status: Any  # Termination code; 0 while running
 
     def as_dict(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in STATE_NAMES}
+
+
+#: The state's entries in order (the layout of the compiled batch's state vector).
+STATE_NAMES: tuple[str, ...] = tuple(f.name for f in fields(StepState))
 
 
 def initial_state(p: BLFmParameters, n: int) -> StepState:

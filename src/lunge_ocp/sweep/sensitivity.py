@@ -41,23 +41,17 @@ import numpy as np
 
 from ..model import BLFmParameters
 from ..simulate import STATE_NAMES, Termination, euler_cromer_step, initial_state, max_steps
-from .batch import BATCH_FIELDS
+from .batch import BATCH_FIELDS, OUTPUT_NAMES
 from .design import PATH_TO_FIELD
 
 __all__ = ["SENS_OUTPUTS", "local_sensitivity", "event_outputs", "finite_differences",
            "sensitivity_command"]  # fmt: skip
 
-#: Outputs differentiated (event-located).
-SENS_OUTPUTS = (
-    "L_end_m",
-    "Mw_end_kg",
-    "t_end_s",
-    "Vc_end_m_s",
-    "Vw_end_m_s",
-    "work_thrust_J",
-    "work_shape_drag_J",
-    "work_engulfment_drag_J",
-    "work_total_J",
+#: Outputs differentiated (event-located): the batch's outputs but for the running
+#: maximum of Mw (not differentiable where it is attained), a sum of two others, and
+#: the step count.
+SENS_OUTPUTS = tuple(
+    name for name in OUTPUT_NAMES if name not in ("Mw_max_kg", "work_drag_total_J", "steps")
 )
 #: State entries an event interpolates (the rejected step provides these, see ``diag["proposed"]``).
 _KEYS = ("Vc", "Vw", "Xc", "Xw", "Mw", "W_thrust", "W_sd", "W_ed", "L_ventral")
