@@ -78,24 +78,20 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _problem_loader(path: Path) -> Callable[..., object]:
-    """The loader for a file's kind: optimal-control files declare an ``ocp`` section."""
+    """The loader for a file's kind: optimal-control files have ``ocp:``, sweeps ``sweep:``."""
     from .problem import load_problem, load_raw
 
     try:
         raw = load_raw(path)
     except ProblemError:
-        return load_problem
+        return load_problem  # it reports the fault itself
     if "ocp" in raw:
-        try:
-            from .ocp.declaration import load_ocp_problem
-        except ImportError:  # pragma: no cover - the OCP layer ships with the package
-            return load_problem
+        from .ocp.declaration import load_ocp_problem
+
         return load_ocp_problem
     if "sweep" in raw:
-        try:
-            from .sweep.design import load_sweep
-        except ImportError:  # pragma: no cover
-            return load_problem
+        from .sweep.design import load_sweep
+
         return load_sweep
     return load_problem
 
@@ -140,7 +136,7 @@ def _build_core(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_schema)
 
 
-#: Subcommands that live in other modules: module path → function adding their parsers.
+#: Modules that add their own subcommands (each has ``add_commands(subparsers)``).
 EXTENSIONS: tuple[str, ...] = ("lunge_ocp.ocp.commands", "lunge_ocp.sweep.commands")
 
 
@@ -153,13 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _build_core(sub)
     for name in EXTENSIONS:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name is not None and name.startswith(exc.name):
-                continue  # that layer is not installed in this checkout
-            raise
-        module.add_commands(sub)
+        importlib.import_module(name).add_commands(sub)
     return parser
 
 
