@@ -154,6 +154,20 @@ def test_executors_give_identical_results(tmp_path):
     assert {"full", "closed", "overdrained"} <= set(data["termination"])
 
 
+def test_dask_executor_starts_its_own_local_cluster(tmp_path):
+    """`--executor dask` without an address: a LocalCluster of worker processes on loopback."""
+    pytest.importorskip("dask.distributed")
+    path = _small(tmp_path)
+    code = main(["sweep", str(path), "--out", str(tmp_path / "d"), "--executor", "dask",
+                 "--workers", "2", "--no-figures", "--quiet"])
+    assert code == 0
+    plan = load_sweep(path)
+    run_sweep(plan, tmp_path / "s", executor="serial", progress=False, figures=False)
+    assert (tmp_path / "d" / "results.csv").read_text() == (
+        tmp_path / "s" / "results.csv"
+    ).read_text()
+
+
 class _Stop(Exception):
     pass
 
