@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,7 +38,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..model import BLFmParameters, engulfment_dynamics, pre_engulfment_dynamics, wall_force_at
+from ..model import (
+    BLFmParameters,
+    Dynamics,
+    engulfment_dynamics,
+    pre_engulfment_dynamics,
+    wall_force_at,
+)
 from ..ops import CASADI
 from ..problem import load_problem
 from .declaration import FREE_PARAMETER_FIELDS, WALL_PARAMETRISATIONS, OcpProblem
@@ -64,6 +71,19 @@ def nominal_scales(p: BLFmParameters) -> dict[str, float]:
         "L": float(p.L_fill),
         "Mw": 0.5 * float(p.rho) * float(p.A_max) * float(p.L_fill),
     }
+
+#: Integral objective terms: name → integrand at one collocation point, from the
+#: whale speed, the water speed, T + Fext, F_BC and the model's forces
+#: (:class:`~lunge_ocp.model.Dynamics`).  A new term is one entry here and a weight of
+#: the same name in :class:`~lunge_ocp.ocp.declaration.Objective`.  In stage 1 the
+#: water speed and F_BC are 0.
+INTEGRANDS: dict[str, Callable[[Any, Any, Any, Any, Dynamics], Any]] = {
+    "thrust_work": lambda vc, vw, thrust, f_bc, dyn: thrust * vc,  # ∫(T+Fext)·Vc dt
+    "engulfment_work": lambda vc, vw, thrust, f_bc, dyn: f_bc * vc,  # ∫F_BC·Vc dt
+    "relative_wall_work": lambda vc, vw, thrust, f_bc, dyn: f_bc * (vc - vw),
+    "shape_drag_work": lambda vc, vw, thrust, f_bc, dyn: dyn.F_SD * vc,
+    "effort": lambda vc, vw, thrust, f_bc, dyn: thrust * thrust + f_bc * f_bc,
+}
 
 IPOPT_STATUS_CONVERGED = {
     "Solve_Succeeded": "converged",
@@ -423,12 +443,11 @@ class Transcription:
                 (xp[2] - h * (vc - vw)) / self.nominal["L"],
                 (xp[3] - h * dyn.inflow) / self.nominal["Mw"],
             )
-            q = ca.vertcat(u_t * vc, f_bc * vc, f_bc * (vc - vw), dyn.F_SD * vc,
-                           u_t * u_t + f_bc * f_bc)
         else:
             dyn = pre_engulfment_dynamics(p, vc, u_t, CASADI)
             res = (xp[0] * dyn.m_whale - h * dyn.f_whale) / (mc_nom * self.nominal["Vc"])
-            q = ca.vertcat(u_t * vc, 0.0, 0.0, dyn.F_SD * vc, u_t * u_t)
+            vw, f_bc = 0.0, 0.0
+        q = ca.vertcat(*[fn(vc, vw, u_t, f_bc, dyn) for fn in INTEGRANDS.values()])
         return ca.Function(f"colloc_{phase}", [x, xp, u_t, u_w, area, h, theta], [res, q])
 
     def _build(self) -> None:
@@ -444,8 +463,7 @@ class Transcription:
         changes = {FREE_PARAMETER_FIELDS[k]: x[i] for k, i in self.free_vars.items()}
         p_sym = self.base.with_values(wall_law=self.law, **changes)
         self.theta = theta
-        term_names = ("thrust_work", "engulfment_work", "relative_wall_work", "shape_drag_work",
-                      "effort")
+        term_names = tuple(INTEGRANDS)
         quad = ca.SX.zeros(len(term_names))
         rate = ca.SX(0.0)
         no_ej = []
@@ -549,12 +567,9 @@ class Transcription:
         terms = {name: quad[i] for i, name in enumerate(term_names)}
         terms["control_rate"] = rate
         terms["tracking"] = self._tracking() if ob.tracking is not None else ca.SX(0.0)
-        weights = {
-            "thrust_work": ob.thrust_work, "engulfment_work": ob.engulfment_work,
-            "relative_wall_work": ob.relative_wall_work, "shape_drag_work": ob.shape_drag_work,
-            "effort": ob.effort, "control_rate": ob.control_rate,
-            "tracking": ob.tracking.weight if ob.tracking is not None else 0.0,
-        }  # fmt: skip
+        weights = {name: getattr(ob, name) for name in term_names}
+        weights["control_rate"] = ob.control_rate
+        weights["tracking"] = ob.tracking.weight if ob.tracking is not None else 0.0
         self.weights = weights
         self.term_names = list(weights)
         J = ca.SX(0.0)
