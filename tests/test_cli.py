@@ -14,7 +14,7 @@ from lunge_ocp.cli import main
 from lunge_ocp.plots import FIGURES
 from lunge_ocp.result import TIMESERIES_COLUMNS
 
-from conftest import PAPER
+from conftest import PAPER, ROOT
 
 SUMMARY_KEYS = {
     "termination", "t_end_s", "Vc_end_m_s", "Vw_end_m_s", "L_end_m", "Mw_end_kg", "Mw_max_kg",
@@ -97,12 +97,13 @@ def test_python_api_readme_example(tmp_path: Path):
     assert result.termination.name == "closed"
 
 
-def test_readme_problem_reference_is_current():
-    """The README's field table is generated from the schema (`lunge-ocp schema`)."""
+@pytest.mark.parametrize("kind,tag", [("problem", "schema"), ("ocp", "schema-ocp"),
+                                      ("sweep", "schema-sweep")])
+def test_readme_file_references_are_current(kind, tag):
+    """The README's field tables are generated from the schemas (`lunge-ocp schema --kind`)."""
+    from lunge_ocp.cli import schema_models
     from lunge_ocp.problem import schema_markdown
 
-    from conftest import ROOT
-
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    block = readme.split("<!-- schema:start -->\n")[1].split("\n<!-- schema:end -->")[0]
-    assert block == schema_markdown()
+    block = readme.split(f"<!-- {tag}:start -->\n")[1].split(f"\n<!-- {tag}:end -->")[0]
+    assert block == schema_markdown(schema_models()[kind])

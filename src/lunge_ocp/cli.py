@@ -107,10 +107,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def schema_models() -> dict[str, type]:
+    """The sections ``lunge-ocp schema --kind`` documents."""
+    from .ocp.declaration import OcpSection
+    from .problem import Problem
+    from .sweep.design import SweepSpec
+
+    return {"problem": Problem, "ocp": OcpSection, "sweep": SweepSpec}
+
+
 def _cmd_schema(args: argparse.Namespace) -> int:
     from .problem import schema_markdown
 
-    print(schema_markdown())
+    print(schema_markdown(schema_models()[args.kind]))
     return EXIT_OK
 
 
@@ -132,7 +141,9 @@ def _build_core(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_cmd_reproduce)
 
-    p = sub.add_parser("schema", help="print the problem-file reference (Markdown)")
+    p = sub.add_parser("schema", help="print the file reference (Markdown)")
+    p.add_argument("--kind", choices=("problem", "ocp", "sweep"), default="problem",
+                   help="a problem file, its ocp: section, or a sweep file's sweep: section")
     p.set_defaults(func=_cmd_schema)
 
 

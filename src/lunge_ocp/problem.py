@@ -17,7 +17,7 @@ import copy
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
@@ -156,7 +156,7 @@ class WallForce(_Section):
     """Buccal-cavity wall force law (§2.5) and its gains."""
 
     law: WallLaw = Field(  # type: ignore[valid-type]
-        "compliant", description="one of " + ", ".join(WALL_FORCE_LAWS)
+        "compliant", description="the wall-force law (§2.5; forces.WALL_FORCE_LAWS)"
     )
     opening_gain: float = Field(
         0.0, ge=0, le=1e7, description="gain in stage 2 (unit by law: N, –, s^-2)"
@@ -608,6 +608,9 @@ def schema_reference(model: type[BaseModel] = Problem, prefix: str = "") -> list
             continue
         symbols = dict(_BOUND_SYMBOLS)
         bounds = [f"{symbols[attr]} {v:g}" for attr, v in field_bounds(info)]
+        choices = _literal_choices(info.annotation)
+        if choices:
+            bounds.append("one of " + ", ".join(f"`{c}`" for c in choices))
         default = info.get_default(call_default_factory=True)
         if isinstance(default, BaseModel):
             default = default.model_dump()
@@ -618,6 +621,17 @@ def schema_reference(model: type[BaseModel] = Problem, prefix: str = "") -> list
             "description": info.description or "",
         })  # fmt: skip
     return rows
+
+
+def _literal_choices(annotation: Any) -> list[str]:
+    """The allowed values of a ``Literal[...]`` field (also inside ``X | None`` or a list)."""
+    if get_origin(annotation) is Literal:
+        return [str(a) for a in get_args(annotation)]
+    for arg in get_args(annotation):
+        found = _literal_choices(arg)
+        if found:
+            return found
+    return []
 
 
 def schema_markdown(model: type[BaseModel] = Problem) -> str:
