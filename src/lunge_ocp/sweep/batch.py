@@ -12,13 +12,15 @@ This module only *drives* it, in one of two ways:
     The same step traced once with :data:`lunge_ocp.ops.CASADI` into an SX
     function ``x_{k+1} = step(x_k, p)``; its instruction list is printed as C
     on vectors of :func:`lanes <_cflags>` runs (GCC vector extensions: one
-    instruction advances 4 runs with AVX, 2 without), wrapped in a small
-    generic loop (:data:`_DRIVER`, no physics in it: it calls the step until
-    every lane's status is non-zero, as :func:`~lunge_ocp.simulate.integrate`
-    does).  gcc compiles it once per model structure; the shared library is
-    cached on disk (keyed by a hash of its source, flags and CPU) and loaded
-    with :mod:`ctypes`, whose calls release the GIL, so one thread per core
-    advances its own blocks of runs.  ~60,000 lunges/s per core here.
+    instruction advances 4 runs with AVX, 2 without), inside a small generic
+    loop (:func:`_driver`, no physics in it: it repeats the step until every
+    lane's status is non-zero, as :func:`~lunge_ocp.simulate.integrate` does,
+    with the state in registers, and reads the part of the step that depends
+    on the step counter alone from a table computed once).  gcc compiles it
+    once per model structure; the shared library is cached on disk (keyed by
+    a hash of its source, flags and CPU) and loaded with :mod:`ctypes`, whose
+    calls release the GIL, so one thread per core advances its own blocks of
+    runs.  ~145,000 lunges/s per core here (run 1040, ``dt = 0.01 s``).
 
 Both agree with :func:`lunge_ocp.api.simulate`: numpy bit for bit, the C code
 to rounding (it is compiled without ``-ffast-math`` and with
@@ -43,11 +45,12 @@ import ctypes
 import hashlib
 import math
 import os
+import re
 import shutil
 import subprocess
 import tempfile
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -212,29 +215,16 @@ def _run_numpy(p: BLFmParameters, dt: float, n: int, work_new: bool) -> dict[str
 # The compiled kernel
 # --------------------------------------------------------------------------
 
-_DRIVER = r"""
-/* Generic driver, no physics: advance each block of LANES runs in lock-step with
- * the generated Euler-Cromer step until every lane's status is non-zero or the
- * step bound is reached, as lunge_ocp.simulate.integrate does (a stopped lane
- * is frozen by the step's own "keep" logic, so extra steps do not change it). */
-int blfm_batch(const double* P, double* X, long long nblocks, long long limit) {
-  double xn[NX * LANES];
-  long long b, k;
-  int l, running;
-  for (b = 0; b < nblocks; ++b) {
-    double* x = X + b * NX * LANES;
-    const double* p = P + b * NP * LANES;
-    for (k = 0; k < limit; ++k) {
-      blfm_step(x, p, xn);
-      memcpy(x, xn, sizeof(xn));
-      running = 0;
-      for (l = 0; l < LANES; ++l) running |= (x[STATUS * LANES + l] == 0.0);
-      if (!running) break;
-    }
-  }
-  return 0;
-}
-"""
+#: Blocks of runs one thread advances at once, their steps interleaved (see :func:`_emit_c`).
+#: Measured on run 1040 (2-core EPYC, AVX2 on 128-bit units): 1 and 2 slots about equal
+#: once the clock table is on (2 spill more registers), 3 and 4 slower.
+SLOTS = 1
+#: Steps between two looks at the blocks' status (see :func:`_driver`).
+UNROLL = 8
+#: Read the step's clock-only part from a table (see :func:`_driver`)...
+TABLE = True
+#: ... when the table (``limit × columns × lanes`` doubles) is at most this large.
+TABLE_BYTES = 16 << 20
 
 _kernels: dict[str, CompiledKernel] = {}
 _lock = threading.Lock()
@@ -259,14 +249,18 @@ def _cflags() -> tuple[tuple[str, ...], int]:
     """Compiler flags and lanes (runs per SIMD vector) for this CPU.
 
     No -ffast-math and no FMA contraction: the C code performs the operations
-    numpy performs, so both agree to rounding.  With AVX, 4 lanes and
-    -march=native (measured 68,000 lunges/s per core here, against 35,000 for
-    scalar code); otherwise 2 lanes, which plain SSE2 handles.  The CPU's flags
-    are part of the kernel's cache key.
+    numpy performs, so both agree to rounding.  ``-fno-math-errno`` changes no
+    result (``sqrt`` of a negative number is NaN either way; only ``errno`` is
+    no longer set), but lets gcc use the vector square root instead of a
+    call per lane.  With AVX, 4 lanes and -march=native; otherwise 2 lanes,
+    which plain SSE2 handles.  ``-fschedule-insns -fsched-pressure``
+    (scheduling before register allocation, within the registers there are)
+    was worth 13 % on run 1040.  The CPU's flags are part of the kernel's
+    cache key.
     """
-    base = ("-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math")
+    base = ("-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno")
     if os.environ.get("LUNGE_OCP_NATIVE", "1") != "0" and " avx" in _cpu_signature():
-        return ("-O3", "-march=native", *base), 4
+        return ("-O3", "-march=native", "-fschedule-insns", "-fsched-pressure", *base), 4
     return ("-O2", *base), 2
 
 
@@ -335,8 +329,11 @@ def trace_step(
 _OUTPUT_STATE = ("k", "Vc", "Vw", "Xc", "Xw", "Mw", "Mw_max", "W_thrust", "W_sd", "W_ed", "status")
 
 
-def _emit_c(F: Any, lanes: int, name: str = "blfm_step") -> str:
-    """C code of the SX function ``F`` on ``lanes`` runs at once (GCC vector extensions).
+def _emit_c(
+    F: Any, lanes: int, slots: int = 1, unroll: int = 1, table: bool = False,
+    name: str = "blfm_batch",
+) -> str:  # fmt: skip
+    """C code running the SX step ``F`` on ``slots × lanes`` runs at once (GCC vector extensions).
 
     Walks CasADi's instruction list (the algorithm its own code generator
     prints) and writes it in single-assignment form on vectors of ``lanes``
@@ -344,52 +341,319 @@ def _emit_c(F: Any, lanes: int, name: str = "blfm_step") -> str:
     are lane masks; the pattern ``if_else_zero(c, a) + if_else_zero(!c, b)`` —
     how SX spells ``where(c, a, b)`` — becomes one bitwise select.  Every
     operation is the IEEE operation numpy performs (no reassociation).
-    Inputs and outputs are variable-major: ``x[i * lanes + lane]``.
+
+    The step is written into the driver ``name`` (see :func:`_driver`) once
+    per *slot*, the slots' statements interleaved: each slot advances its own
+    block of ``lanes`` runs, whose state lives in local variables across
+    steps, so that the CPU overlaps the slots' independent dependency chains.
+    Memory holds variable ``i`` of run ``r`` at ``x[i * stride + r]``; a block is
+    ``lanes`` consecutive runs.
+
+    With ``table``, the part of the step that depends on the step counter
+    ``k`` alone (the clock: time, stage-2 masks, the thrust-time profile…) is
+    not computed in the step but read from a table the driver fills once, by
+    the same statements, for ``k = 0 … limit - 1`` (see :func:`_driver` for
+    why this is exact and how it is checked).  What depends on the parameters
+    alone is computed once a block, when a slot takes it.
+    """
+    W, G = int(lanes), int(slots)
+    ent, outs = _translate(F)
+    # Only what reaches an output (gcc would drop the rest too; the table must not hold it).
+    live, todo = set(), [d for _, _, deps in outs for d in deps]
+    while todo:
+        d = todo.pop()
+        if d not in live:
+            live.add(d)
+            todo.extend(ent[d]["deps"])
+    ent = {k: e for k, e in ent.items() if k in live}
+    kin = STATE_NAMES.index("k")
+    clock: dict[int, int] = {}  # entry -> column of the table
+    tonly: set[int] = set()
+    if table:
+        for k, e in ent.items():
+            if e["op"] == "x" and e["i"] == kin:
+                tonly.add(k)
+            elif e["op"] not in ("x", "p", "c"):
+                deps = e["deps"]
+                if any(d in tonly for d in deps) and all(
+                    d in tonly or ent[d]["op"] == "c" for d in deps
+                ):
+                    tonly.add(k)
+        users = [d for k, e in ent.items() if k not in tonly for d in e["deps"]]
+        users += [d for _, _, deps in outs for d in deps]
+        for d in users:
+            if d in tonly and ent[d]["op"] != "x" and d not in clock:
+                clock[d] = len(clock)
+    nt = len(clock)
+    # What depends on the parameters alone is computed once a block, when a slot takes it.
+    ponly: set[int] = set()
+    for k, e in ent.items():
+        if e["op"] == "p":
+            ponly.add(k)
+        elif e["op"] not in ("x", "c") and k not in tonly:
+            deps = e["deps"]
+            if any(d in ponly for d in deps) and all(
+                d in ponly or ent[d]["op"] == "c" for d in deps
+            ):
+                ponly.add(k)
+    users = [d for k, e in ent.items() if k not in ponly for d in e["deps"]]
+    users += [d for _, _, deps in outs for d in deps]
+    hoist = sorted({d for d in users if d in ponly and ent[d]["op"] != "p"})
+
+    def render(rhs: str, sfx: str) -> str:
+        return re.sub(r"@(\d+)@", lambda m: f"v{m.group(1)}{sfx}", rhs)
+
+    per_slot: list[list[str]] = []
+    for g in range(G):
+        sfx, lines = f"_{g}", []
+        for k, e in ent.items():
+            t = "M" if e["bool"] else "V"
+            if k in clock:
+                cast = "(M)" if e["bool"] else ""
+                lines.append(f"{t} v{k}{sfx} = {cast}LOAD(tk{sfx} + {clock[k]} * LANES);")
+            elif e["op"] in ("x", "p"):
+                lines.append(f"V v{k}{sfx} = {e['op']}{e['i']}{sfx};")
+            elif k in hoist:
+                lines.append(f"{t} v{k}{sfx} = q{k}{sfx};")
+            elif k not in tonly and k not in ponly:
+                lines.append(f"{t} v{k}{sfx} = {render(e['rhs'], sfx)};")
+        lines += [f"V n{j}{sfx} = {render(rhs, sfx)};" for j, rhs, _ in outs]
+        per_slot.append(lines)
+    body: list[str] = []
+    for group in zip(*per_slot):
+        body.extend(group)
+    fill_table: list[str] = []
+    for k, e in ent.items():
+        t = "M" if e["bool"] else "V"
+        if k in tonly and e["op"] == "x":
+            fill_table.append(f"V v{k}_t = kc;")
+        elif k in tonly or e["op"] == "c":
+            fill_table.append(f"{t} v{k}_t = {render(e['rhs'], '_t')};")
+    fill_table += [f"STORE(T + (j * NT + {c}) * LANES, (V)v{k}_t);" for k, c in clock.items()]
+    splat = ", ".join(["(c)"] * W)
+    absmask = ", ".join(["0x7fffffffffffffffLL"] * W)
+    head = (
+        f"typedef double V __attribute__((vector_size({8 * W})));\n"
+        f"typedef long long M __attribute__((vector_size({8 * W})));\n"
+        f"#define LANES {W}\n#define NT {nt}\n"
+        f"#define SPLAT(c) ((V){{{splat}}})\n"
+        "#define ZERO SPLAT(0.0)\n#define ONE SPLAT(1.0)\n"
+        f"#define ABSMASK ((M){{{absmask}}})\n"
+        # SEL(mask, a, b): a where the mask is set, else b (masks are all-ones or zero lanes).
+        # One blend instruction where there is one (AVX on 4 lanes, SSE4.1 on 2): gcc
+        # does not always find it in the bitwise form, which costs three.
+        "#if LANES == 4 && defined(__AVX__)\n"
+        "#define SEL(m, a, b) ((V)__builtin_ia32_blendvpd256((V)(b), (V)(a), (V)(m)))\n"
+        "#elif LANES == 2 && defined(__SSE4_1__)\n"
+        "#define SEL(m, a, b) ((V)__builtin_ia32_blendvpd((V)(b), (V)(a), (V)(m)))\n"
+        "#else\n"
+        "#define SEL(m, a, b) ((V)(((m) & (M)(a)) | (~(m) & (M)(b))))\n"
+        "#endif\n"
+        "#define SELZ(m, a) ((V)((m) & (M)(a)))\n"
+        "static inline V LOAD(const double* p) { V v; memcpy(&v, p, sizeof v); return v; }\n"
+        "static inline void STORE(double* p, V v) { memcpy(p, &v, sizeof v); }\n"
+        "static inline int ANY(M m) { int i, r = 0; for (i = 0; i < LANES; ++i) r |= m[i] != 0;"
+        " return r; }\n"
+    )
+    for fn in sorted(set(_CALLS.values())):
+        head += (
+            f"static inline V V_{fn}(V a) {{ V r; int i; "
+            f"for (i = 0; i < LANES; ++i) r[i] = __builtin_{fn}(a[i]); return r; }}\n"
+        )
+    per_block: list[list[str]] = []
+    for g in range(G):
+        sfx, lines = f"_{g}", []
+        for k, e in ent.items():
+            t = "M" if e["bool"] else "V"
+            if e["op"] == "p":
+                lines.append(f"V v{k}{sfx} = p{e['i']}{sfx};")
+            elif k in ponly or e["op"] == "c":
+                lines.append(f"{t} v{k}{sfx} = {render(e['rhs'], sfx)};")
+        lines += [f"q{k}{sfx} = v{k}{sfx};" for k in hoist]
+        per_block.append(lines)
+    decl = [("M" if ent[k]["bool"] else "V", f"q{k}") for k in hoist]
+    nx, np_ = F.size1_in(0), F.size1_in(1)
+    return head + _driver(
+        G, int(unroll), body, fill_table if nt else None, per_block, decl, nx, np_, name
+    )
+
+
+def _driver(
+    G: int,
+    U: int,
+    step: list[str],
+    fill_table: list[str] | None,
+    per_block: list[list[str]],
+    decl: list[tuple[str, str]],
+    nx: int,
+    np_: int,
+    name: str,
+) -> str:
+    """The generic loop around the step (no physics in it), for ``G`` slots.
+
+    Each slot holds one block of runs; the slots advance together, ``U``
+    steps between two looks at their status (fewer when a block is within
+    ``U`` steps of the bound).  A block is done when every lane's status is
+    non-zero or after ``limit`` steps, as :func:`~lunge_ocp.simulate.integrate`
+    stops; then its state is written back and the slot takes the next block.
+    A stopped lane is frozen by the step's own "keep" logic, so the extra
+    steps a block may take after it stopped (at most ``U - 1``; any number for
+    an emptied slot, whose results are not written) change nothing.
+    ``per_block[g]`` computes slot ``g``'s values ``decl`` (type, name) that
+    depend on its block's parameters alone, when the slot takes a block.
+
+    With a clock table (``fill_table``: the statements computing row ``j`` of
+    it from ``kc = j``), a slot reads, at the ``j``-th step of its block, the
+    row ``j``: the values the step would compute from ``k = j``.  That is
+    exact for every lane still running, whose ``k`` counts the steps taken
+    (the step adds one to ``k`` or stops the lane), and harmless for stopped
+    lanes, which the step freezes whatever it computes.  The driver checks
+    the premise before every step (status zero ⇒ ``k`` equal to the count)
+    and returns 1 if it ever fails, 0 otherwise; the caller then reruns the
+    batch without the table.
+    """
+    sl = range(G)
+    S, K = _STATUS, STATE_NAMES.index("k")
+    tab = fill_table is not None
+    L: list[str] = [
+        f"int {name}(const double* P, double* X, long long nblocks, long long limit,"
+        " long long stride) {",
+        "  long long next = 0, rem;",
+        "  int u, err = 0;",
+    ]
+    for g in sl:
+        L.append(f"  double* xp_{g} = X; const double* pp_{g} = P; long long k_{g} = 0;"
+                 f" int live_{g} = 0;")  # fmt: skip
+        L.append("  V " + ", ".join(f"x{i}_{g} = ZERO" for i in range(nx)) + ";")
+        L.append("  V " + ", ".join(f"p{i}_{g} = ZERO" for i in range(np_)) + ";")
+        L += [f"  {t} {q}_{g} = ({t})ZERO;" for t, q in decl]
+        if tab:
+            L.append(f"  const double* tk_{g}; V kv_{g} = ZERO; M bad_{g} = (M)ZERO;")
+    L.append("  if (limit <= 0) return 0;")
+    if tab:
+        L += [
+            "  double* T = malloc(sizeof(double) * LANES * NT * (size_t)limit);",
+            "  long long j;",
+            "  if (!T) return 1;",
+            "  for (j = 0; j < limit; ++j) {",
+            "    V kc = SPLAT((double)j);",
+            *(f"    {ln}" for ln in fill_table),
+            "  }",
+        ]
+        L += [f"  tk_{g} = T;" for g in sl]
+
+    def fill(g: int, ind: str) -> list[str]:
+        return [
+            f"{ind}if (next < nblocks) {{",
+            f"{ind}  xp_{g} = X + next * LANES; pp_{g} = P + next * LANES; ++next;",
+            *(f"{ind}  x{i}_{g} = LOAD(xp_{g} + {i} * stride);" for i in range(nx)),
+            *(f"{ind}  p{i}_{g} = LOAD(pp_{g} + {i} * stride);" for i in range(np_)),
+            f"{ind}  {{",
+            *(f"{ind}    {ln}" for ln in per_block[g]),
+            f"{ind}  }}",
+            f"{ind}  k_{g} = 0; live_{g} = 1;",
+            f"{ind}}} else live_{g} = 0;",
+            *((f"{ind}tk_{g} = T; kv_{g} = ZERO; bad_{g} = (M)ZERO;",) if tab else ()),
+        ]
+
+    for g in sl:
+        L.extend(fill(g, "  "))
+    pre = [f"    bad_{g} |= (x{S}_{g} == ZERO) & (x{K}_{g} != kv_{g});" for g in sl] if tab else []
+    post = [f"    x{i}_{g} = n{i}_{g};" for i in range(nx) for g in sl]
+    if tab:
+        post += [f"    kv_{g} += ONE; tk_{g} += NT * LANES;" for g in sl]
+    step = pre + [f"    {ln}" for ln in step] + post
+    L.append("  while (" + " | ".join(f"live_{g}" for g in sl) + ") {")
+    L.append("    rem = limit;")
+    for g in sl:
+        L.append(f"    if (live_{g} && limit - k_{g} < rem) rem = limit - k_{g};")
+    if U > 1:
+        L.append(f"    if (rem >= {U}) {{")
+        L.append(f"      for (u = 0; u < {U}; ++u) {{")
+        L.extend("  " + ln for ln in step)
+        L.append("      }")
+        L.append(f"      rem = {U};")
+        L.append("    } else {")
+        L.extend(step)
+        L.append("      rem = 1;")
+        L.append("    }")
+    else:
+        L.extend(step)
+        L.append("    rem = 1;")
+    for g in sl:
+        L.append(f"    k_{g} += rem;")
+        L.append(f"    if (live_{g} && (k_{g} >= limit || !ANY(x{S}_{g} == ZERO))) {{")
+        L.extend(f"      STORE(xp_{g} + {i} * stride, x{i}_{g});" for i in range(nx))
+        if tab:
+            L.append(f"      if (ANY(bad_{g})) err = 1;")
+        L.extend(fill(g, "      "))
+        if tab:
+            L.append(f"    }} else if (!live_{g}) {{ tk_{g} = T; kv_{g} = ZERO; }}")
+        else:
+            L.append("    }")
+    L.append("  }")
+    if tab:
+        L.append("  free(T);")
+    L.append("  return err;")
+    L.append("}")
+    return "\n".join(L) + "\n"
+
+
+_CALLS: dict[int, str] = {}
+
+
+def _translate(F: Any) -> tuple[dict[int, dict[str, Any]], list[tuple[int, str, list[int]]]]:
+    """CasADi's instruction list of ``F`` as C right-hand sides.
+
+    Returns the entries ``{instruction: {op, bool, rhs, deps, i}}`` (``op`` is
+    ``"x"``/``"p"`` for an input — ``i`` its index —, ``"c"`` for a constant,
+    else the operation) and the outputs ``(state index, rhs, deps)``; in a
+    right-hand side ``@k@`` stands for the value of instruction ``k``.
     """
     import casadi as ca
 
-    W = int(lanes)
     arith = {ca.OP_ADD: "+", ca.OP_SUB: "-", ca.OP_MUL: "*", ca.OP_DIV: "/"}
     compare = {ca.OP_LT: "<", ca.OP_LE: "<=", ca.OP_EQ: "==", ca.OP_NE: "!="}
-    calls = {
-        ca.OP_SQRT: "sqrt", ca.OP_COS: "cos", ca.OP_SIN: "sin", ca.OP_TAN: "tan",
-        ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil",
-        ca.OP_ATAN: "atan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_TANH: "tanh",
-    }  # fmt: skip
-    slot: dict[int, str] = {}  # work slot -> variable holding it now
-    is_bool: dict[str, bool] = {}
-    defn: dict[str, tuple[int, list[Any]]] = {}
-    lines: list[str] = []
+    if not _CALLS:
+        _CALLS.update({
+            ca.OP_SQRT: "sqrt", ca.OP_COS: "cos", ca.OP_SIN: "sin", ca.OP_TAN: "tan",
+            ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil",
+            ca.OP_ATAN: "atan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_TANH: "tanh",
+        })  # fmt: skip
+    calls = _CALLS
+    slot: dict[int, int] = {}  # work slot -> instruction holding it now
+    ent: dict[int, dict[str, Any]] = {}
+    outs: list[tuple[int, str, list[int]]] = []
 
-    def B(v: str) -> str:  # as a mask
-        return v if is_bool[v] else f"({v} != ZERO)"
+    def B(v: int) -> str:  # as a mask
+        return f"@{v}@" if ent[v]["bool"] else f"(@{v}@ != ZERO)"
 
-    def D(v: str) -> str:  # as doubles (a mask used as a number is 1.0 / 0.0)
-        return f"SEL({v}, ONE, ZERO)" if is_bool[v] else v
+    def D(v: int) -> str:  # as doubles (a mask used as a number is 1.0 / 0.0)
+        return f"SELZ(@{v}@, ONE)" if ent[v]["bool"] else f"@{v}@"
 
     for k in range(F.n_instructions()):
         op = F.instruction_id(k)
         ins = list(F.instruction_input(k))
-        outs = list(F.instruction_output(k))
+        o = list(F.instruction_output(k))
         if op == ca.OP_OUTPUT:
-            lines.append(f"  STORE(xn + {outs[1] * W}, {D(slot[ins[0]])});")
+            outs.append((o[1], D(slot[ins[0]]), [slot[ins[0]]]))
             continue
-        v = f"v{k}"
         a = slot.get(ins[0]) if ins and op != ca.OP_INPUT else None
         b = slot.get(ins[1]) if len(ins) > 1 and op != ca.OP_INPUT else None
-        boolean = False
+        boolean, kind, idx = False, op, None
         if op == ca.OP_INPUT:
-            rhs = f"LOAD({'x' if ins[0] == 0 else 'p'} + {ins[1] * W})"
+            kind, idx = ("x" if ins[0] == 0 else "p"), ins[1]
+            rhs = f"{kind}{idx}"
         elif op == ca.OP_CONST:
-            rhs = f"SPLAT({_c_double(F.instruction_constant(k))})"
+            kind, rhs = "c", f"SPLAT({_c_double(F.instruction_constant(k))})"
         elif op in arith:
             rhs = f"{D(a)} {arith[op]} {D(b)}"
-            da, db = defn.get(a), defn.get(b)
-            if op == ca.OP_ADD and da and db and da[0] == db[0] == ca.OP_IF_ELSE_ZERO:
-                cond, ncond = da[1][0], db[1][0]
-                dn = defn.get(ncond)
-                if dn and dn[0] == ca.OP_NOT and dn[1][0] == cond:
-                    rhs = f"SEL({B(cond)}, {D(da[1][1])}, {D(db[1][1])})"
+            da, db = ent.get(a), ent.get(b)
+            if op == ca.OP_ADD and da and db and da["op"] == db["op"] == ca.OP_IF_ELSE_ZERO:
+                cond, ncond = da["args"][0], db["args"][0]
+                dn = ent.get(ncond)
+                if dn and dn["op"] == ca.OP_NOT and dn["args"][0] == cond:
+                    rhs = f"SEL({B(cond)}, {D(da['args'][1])}, {D(db['args'][1])})"
         elif op in compare:
             rhs, boolean = f"{D(a)} {compare[op]} {D(b)}", True
         elif op == ca.OP_AND:
@@ -399,7 +663,7 @@ def _emit_c(F: Any, lanes: int, name: str = "blfm_step") -> str:
         elif op == ca.OP_NOT:
             rhs, boolean = f"~{B(a)}", True
         elif op == ca.OP_IF_ELSE_ZERO:
-            rhs = f"SEL({B(a)}, {D(b)}, ZERO)"
+            rhs = f"SELZ({B(a)}, {D(b)})"
         elif op in (ca.OP_FMAX, ca.OP_FMIN):  # NaN-propagating like numpy.maximum/minimum
             rel = ">" if op == ca.OP_FMAX else "<"
             rhs = f"SEL(({D(a)} {rel} {D(b)}) | ({D(a)} != {D(a)}), {D(a)}, {D(b)})"
@@ -418,30 +682,10 @@ def _emit_c(F: Any, lanes: int, name: str = "blfm_step") -> str:
         else:
             names = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_")}
             raise NotImplementedError(f"CasADi operation {names.get(op, op)} has no C translation")
-        is_bool[v] = boolean
-        defn[v] = (op, [a, b])
-        slot[outs[0]] = v
-        lines.append(f"  {'M' if boolean else 'V'} {v} = {rhs};")
-    splat = ", ".join(["(c)"] * W)
-    absmask = ", ".join(["0x7fffffffffffffffLL"] * W)
-    head = (
-        f"typedef double V __attribute__((vector_size({8 * W})));\n"
-        f"typedef long long M __attribute__((vector_size({8 * W})));\n"
-        f"#define LANES {W}\n"
-        f"#define SPLAT(c) ((V){{{splat}}})\n"
-        "#define ZERO SPLAT(0.0)\n#define ONE SPLAT(1.0)\n"
-        f"#define ABSMASK ((M){{{absmask}}})\n"
-        "#define SEL(m, a, b) ((V)(((m) & (M)(a)) | (~(m) & (M)(b))))\n"
-        "static inline V LOAD(const double* p) { V v; memcpy(&v, p, sizeof v); return v; }\n"
-        "static inline void STORE(double* p, V v) { memcpy(p, &v, sizeof v); }\n"
-    )
-    for fn in sorted(set(calls.values())):
-        head += (f"static inline V V_{fn}(V a) {{ V r; int i; "
-                 f"for (i = 0; i < LANES; ++i) r[i] = {fn}(a[i]); return r; }}\n")  # fmt: skip
-    return (
-        head + f"static inline void {name}(const double* restrict x, const double* restrict p, "
-        "double* restrict xn) {\n" + "\n".join(lines) + "\n}\n"
-    )
+        deps = [int(d) for d in re.findall(r"@(\d+)@", rhs)]
+        ent[k] = {"op": kind, "bool": boolean, "rhs": rhs, "deps": deps, "i": idx, "args": [a, b]}
+        slot[o[0]] = k
+    return ent, outs
 
 
 def _c_double(v: float) -> str:
@@ -461,50 +705,95 @@ class CompiledKernel:
     lib: Any
     ventral_off: bool
     lanes: int
+    #: With a clock table (see :func:`_driver`): the same kernel without it, for a rerun.
+    plain: Callable[[], CompiledKernel] | None = None
 
     def run(self, p: BLFmParameters, n: int, threads: int = 1) -> dict[str, np.ndarray]:
         s0 = initial_state(p, n)
         W = self.lanes
         nb = -(-n // W)
-        pad = nb * W - n
+        npad = nb * W  # copies of the last run fill the last block; dropped below
 
-        def blocks(columns: list[np.ndarray]) -> np.ndarray:
-            # (n, m) -> (blocks, m, lanes): the lanes of one variable side by side.
-            a = np.column_stack(columns)
-            if pad:  # copies of the last run fill the last block; dropped below
-                a = np.vstack([a, np.repeat(a[-1:], pad, axis=0)])
-            return np.ascontiguousarray(a.reshape(nb, W, -1).transpose(0, 2, 1))
+        def rows(columns: list[Any]) -> np.ndarray:
+            # (variables, runs): the kernel reads variable i of run r at [i * npad + r].
+            a = np.empty((len(columns), npad))
+            for j, c in enumerate(columns):
+                a[j, :n] = c
+                a[j, n:] = a[j, n - 1]
+            return a
 
-        X = blocks([np.asarray(getattr(s0, nm), float) for nm in STATE_NAMES])
-        P = blocks([np.asarray(getattr(p, nm), float) for nm in BATCH_FIELDS])
+        def states() -> np.ndarray:
+            return rows([getattr(s0, nm) for nm in STATE_NAMES])
+
+        X = states()
+        P = rows([getattr(p, nm) for nm in BATCH_FIELDS])
         threads = max(1, min(int(threads), nb))
-        edges = np.linspace(0, nb, threads + 1).astype(int)
+        # Several chunks a thread, taken in turn, so that a core slowed by other work (or
+        # handed the longer lunges) does not hold the others up.
+        chunks = 1 if threads == 1 else min(nb, 8 * threads)
+        edges = np.linspace(0, nb, chunks + 1).astype(int)
         fn = self.lib.blfm_batch
 
-        def work(i: int) -> None:
-            a, b = edges[i], edges[i + 1]
+        def work(i: int) -> int:
+            a, b = int(edges[i]), int(edges[i + 1])
             if b > a:
-                fn(P[a:b].ctypes.data, X[a:b].ctypes.data, b - a, self.limit)
+                off = a * W * X.itemsize
+                return int(fn(P.ctypes.data + off, X.ctypes.data + off, b - a, self.limit, npad))
+            return 0
 
-        if threads == 1:
-            work(0)
-        else:  # ctypes releases the GIL: each thread runs its blocks on its own core
-            with ThreadPoolExecutor(threads) as pool:
-                list(pool.map(work, range(threads)))
-        flat = X.transpose(0, 2, 1).reshape(nb * W, -1)[:n]
-        return {name: flat[:, j].copy() for j, name in enumerate(STATE_NAMES)}
+        def run_all() -> int:
+            if threads == 1:
+                return work(0)
+            todo, taking = iter(range(chunks)), threading.Lock()
+
+            def take() -> int:  # chunks until none is left; the worst return code
+                worst = 0
+                while True:
+                    with taking:
+                        i = next(todo, None)
+                    if i is None:
+                        return worst
+                    worst = max(worst, work(i))
+
+            # ctypes releases the GIL: each thread (this one too) runs chunks on its own core.
+            with ThreadPoolExecutor(threads - 1) as pool:
+                others = [pool.submit(take) for _ in range(threads - 1)]
+                mine = take()
+                return max([mine] + [f.result() for f in others])
+
+        if run_all():
+            # The clock table's premise did not hold (see _driver): redo without it.
+            if self.plain is None:
+                raise RuntimeError("the compiled batch kernel failed")
+            X[...] = states()
+            fn = self.plain().lib.blfm_batch
+            if run_all():
+                raise RuntimeError("the compiled batch kernel failed")
+        return {name: X[j, :n].copy() for j, name in enumerate(STATE_NAMES)}
 
 
 def get_kernel(
-    base: BLFmParameters, dt: float, work_new_displacement: bool = True, ventral_off: bool = False
+    base: BLFmParameters,
+    dt: float,
+    work_new_displacement: bool = True,
+    ventral_off: bool = False,
+    table: bool = True,
 ) -> CompiledKernel:
-    """Trace, generate, compile (once; cached on disk) and load the kernel for ``base``."""
-    key = repr((_structure_key(base, dt, work_new_displacement), ventral_off))
+    """Trace, generate, compile (once; cached on disk) and load the kernel for ``base``.
+
+    ``table``: read the step's clock-only part from a table (see :func:`_driver`).
+    """
+    key = repr((_structure_key(base, dt, work_new_displacement), ventral_off, table))
     with _lock:
         if key in _kernels:
             return _kernels[key]
         flags, lanes = _cflags()
-        source = _kernel_source(base, dt, work_new_displacement, ventral_off, lanes)
+        limit = max_steps(base, dt)
+        source = _kernel_source(base, dt, work_new_displacement, ventral_off, lanes, table)
+        nt = int(re.search(r"#define NT (\d+)\n", source).group(1))  # type: ignore[union-attr]
+        if nt * lanes * 8 * limit > TABLE_BYTES:  # a tiny dt: compute the clock instead
+            source = _kernel_source(base, dt, work_new_displacement, ventral_off, lanes, False)
+            nt = 0
         digest = hashlib.sha256((source + repr(flags) + _cpu_signature()).encode()).hexdigest()[:20]
         path = cache_dir() / f"blfm_{digest}.so"
         if not path.exists():
@@ -515,10 +804,17 @@ def get_kernel(
             ctypes.c_void_p,
             ctypes.c_longlong,
             ctypes.c_longlong,
+            ctypes.c_longlong,
         ]
         lib.blfm_batch.restype = ctypes.c_int
+        plain = None
+        if nt:
+
+            def plain() -> CompiledKernel:
+                return get_kernel(base, dt, work_new_displacement, ventral_off, table=False)
+
         kernel = CompiledKernel(
-            path=path, limit=max_steps(base, dt), lib=lib, ventral_off=ventral_off, lanes=lanes
+            path=path, limit=limit, lib=lib, ventral_off=ventral_off, lanes=lanes, plain=plain
         )
         _kernels[key] = kernel
         return kernel
@@ -533,16 +829,17 @@ def _structure_key(base: BLFmParameters, dt: float, work_new: bool) -> tuple:
 
 
 def _kernel_source(
-    base: BLFmParameters, dt: float, work_new: bool, ventral_off: bool, lanes: int
-) -> str:
+    base: BLFmParameters, dt: float, work_new: bool, ventral_off: bool, lanes: int,
+    table: bool = True,
+) -> str:  # fmt: skip
     F = trace_step(base, dt, work_new, ventral_off)
     head = (
         "/* Generated by lunge_ocp.sweep.batch from lunge_ocp.simulate.euler_cromer_step. */\n"
-        "#include <math.h>\n#include <string.h>\n"
+        "#include <math.h>\n#include <stdlib.h>\n#include <string.h>\n"
         f"#define NX {len(STATE_NAMES)}\n#define NP {len(BATCH_FIELDS)}\n"
         f"#define STATUS {_STATUS}\n"
     )
-    return head + _emit_c(F, lanes) + _DRIVER
+    return head + _emit_c(F, lanes, SLOTS, UNROLL, table and TABLE)
 
 
 def _compile(source: str, path: Path, flags: tuple[str, ...]) -> None:
