@@ -370,35 +370,13 @@ def _emit_c(
     clock: dict[int, int] = {}  # entry -> column of the table
     tonly: set[int] = set()
     if table:
-        for k, e in ent.items():
-            if e["op"] == "x" and e["i"] == kin:
-                tonly.add(k)
-            elif e["op"] not in ("x", "p", "c"):
-                deps = e["deps"]
-                if any(d in tonly for d in deps) and all(
-                    d in tonly or ent[d]["op"] == "c" for d in deps
-                ):
-                    tonly.add(k)
-        users = [d for k, e in ent.items() if k not in tonly for d in e["deps"]]
-        users += [d for _, _, deps in outs for d in deps]
-        for d in users:
-            if d in tonly and ent[d]["op"] != "x" and d not in clock:
-                clock[d] = len(clock)
+        tonly = _computed_from(ent, lambda e: e["op"] == "x" and e["i"] == kin)
+        used = [d for d in _used_outside(ent, outs, tonly) if ent[d]["op"] != "x"]
+        clock = {d: j for j, d in enumerate(used)}
     nt = len(clock)
     # What depends on the parameters alone is computed once a block, when a slot takes it.
-    ponly: set[int] = set()
-    for k, e in ent.items():
-        if e["op"] == "p":
-            ponly.add(k)
-        elif e["op"] not in ("x", "c") and k not in tonly:
-            deps = e["deps"]
-            if any(d in ponly for d in deps) and all(
-                d in ponly or ent[d]["op"] == "c" for d in deps
-            ):
-                ponly.add(k)
-    users = [d for k, e in ent.items() if k not in ponly for d in e["deps"]]
-    users += [d for _, _, deps in outs for d in deps]
-    hoist = sorted({d for d in users if d in ponly and ent[d]["op"] != "p"})
+    ponly = _computed_from(ent, lambda e: e["op"] == "p", skip=tonly)
+    hoist = sorted(d for d in _used_outside(ent, outs, ponly) if ent[d]["op"] != "p")
 
     def render(rhs: str, sfx: str) -> str:
         return re.sub(r"@(\d+)@", lambda m: f"v{m.group(1)}{sfx}", rhs)
@@ -476,6 +454,34 @@ def _emit_c(
     return head + _driver(
         G, int(unroll), body, fill_table if nt else None, per_block, decl, nx, np_, name
     )
+
+
+def _computed_from(
+    ent: dict[int, dict[str, Any]], seed: Callable[[dict[str, Any]], bool],
+    skip: set[int] | frozenset[int] = frozenset(),
+) -> set[int]:  # fmt: skip
+    """Entries computed from ``seed`` entries and constants alone (at least one seed).
+
+    ``ent`` is in instruction order, so every entry's dependencies come before it.
+    """
+    out: set[int] = set()
+    for k, e in ent.items():
+        if seed(e):
+            out.add(k)
+        elif e["op"] not in ("x", "p", "c") and k not in skip:
+            deps = e["deps"]
+            if any(d in out for d in deps) and all(d in out or ent[d]["op"] == "c" for d in deps):
+                out.add(k)
+    return out
+
+
+def _used_outside(
+    ent: dict[int, dict[str, Any]], outs: list[tuple[int, str, list[int]]], inner: set[int]
+) -> list[int]:
+    """Entries of ``inner`` read by an entry outside it or by an output, in order of first use."""
+    users = [d for k, e in ent.items() if k not in inner for d in e["deps"]]
+    users += [d for _, _, deps in outs for d in deps]
+    return list(dict.fromkeys(d for d in users if d in inner))
 
 
 def _driver(
