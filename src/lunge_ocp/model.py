@@ -83,6 +83,11 @@ class BLFmParameters:
     gain_schedule: Callable[[Any, Ops], Any] | None = None
 
     @property
+    def t_start(self) -> float:
+        """Start of the run on the clock of mouth opening: ``−pre_duration`` (never ``−0.0``)."""
+        return 0.0 - self.pre_duration
+
+    @property
     def A_max(self) -> float:
         return self.mouth.A_max
 

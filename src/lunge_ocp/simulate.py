@@ -123,7 +123,7 @@ def euler_cromer_step(
     """
     w = ops.where
     eps = _TIME_EPS * dt
-    t0 = -p.pre_duration
+    t0 = p.t_start
     t = t0 + s.k * dt
     t1 = t0 + (s.k + 1.0) * dt
     active = s.status == 0
@@ -384,7 +384,7 @@ def _initial_row(p: BLFmParameters, s: StepState) -> dict[str, float]:
         dyn = engulfment_dynamics(p, area, True, False, vc, 0.0, mw, 0.0, thrust, f_bc)
         stage = 2
     diag = {
-        "t": -p.pre_duration,
+        "t": p.t_start,
         "stage": stage,
         "Ac": area,
         "F_BC": f_bc,

@@ -117,7 +117,7 @@ def outputs_from_state(
     the states do.
     """
     k = np.asarray(final["k"], float)
-    t0 = -p.pre_duration
+    t0 = p.t_start
     t_end = t0 + k * dt
     if not p.engulfment:
         t_end = t_end + p.pre_duration

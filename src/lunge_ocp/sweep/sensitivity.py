@@ -158,7 +158,7 @@ def local_sensitivity(problem: Any, dt: float | None = None) -> dict[str, Any]:
     term = Termination(status) if status != 0 else Termination.singular
     mode = _mode(term)
     keys = [_IDX[k] for k in _KEYS]
-    t_of = lambda xv: -p.pre_duration + xv[_IDX["k"]] * dt  # noqa: E731
+    t_of = lambda xv: p.t_start + xv[_IDX["k"]] * dt  # noqa: E731
     a_sym, b_sym, ta_sym = ca.SX.sym("a", 9), ca.SX.sym("b", 9), ca.SX.sym("ta")
     y_step = np.asarray(_out_vector(xk[keys], t_of(xk), p, np.array), float)
     if mode == "fixed" or mode == "none":
@@ -282,7 +282,7 @@ def event_outputs(
         term = Termination(int(s.status[r])) if s.status[r] != 0 else Termination.singular
         mode = _mode(term)
         cur = np.array([rec_cur[k][r] for k in _KEYS])
-        t_cur = -p.pre_duration + rec_cur["k"][r] * dt
+        t_cur = p.t_start + rec_cur["k"][r] * dt
         pr = q.with_values(**{f: float(pvecs[r, i]) for i, f in enumerate(BATCH_FIELDS)})
         if mode in ("fixed", "none"):
             out[r] = _out_vector(cur, t_cur, p, np.array)
@@ -291,7 +291,7 @@ def event_outputs(
             a, b, ta = cur, np.array([rec_cand[k][r] for k in _KEYS]), t_cur
         else:
             a = np.array([rec_prev[k][r] for k in _KEYS])
-            b, ta = cur, -p.pre_duration + rec_prev["k"][r] * dt
+            b, ta = cur, p.t_start + rec_prev["k"][r] * dt
         th = _theta(mode, a, b, pr)
         out[r] = _out_vector(a + th * (b - a), ta + th * dt, p, np.array)
     return out
