@@ -36,6 +36,12 @@ def _vw_before_close(r: SimulationResult, lead: float = 0.5) -> float:
     return float(r.series["Vw"][i])
 
 
+def _ke_gain(r: SimulationResult) -> float:
+    """Whale kinetic-energy gain, with the expressions of ``summary()`` (one summary, not two)."""
+    s = r.summary()
+    return s["ke_whale_end_J"] - s["ke_whale_initial_J"]
+
+
 def _stage42_duration(r: SimulationResult) -> float:
     n = int(np.sum(r.series["stage"] == 42))
     return n * r.dt
@@ -59,7 +65,7 @@ def _paper_rounding_thresholds(r: SimulationResult) -> dict[str, float]:
 
 #: Derived quantities beyond the keys of ``summary.json``.
 METRICS: dict[str, Callable[[SimulationResult], Any]] = {
-    "ke_gain_J": lambda r: r.summary()["ke_whale_end_J"] - r.summary()["ke_whale_initial_J"],
+    "ke_gain_J": _ke_gain,
     "work_drag_total_J": lambda r: float(r.series["W_sd"][-1] + r.series["W_ed"][-1]),
     "Mw_drop_kg": lambda r: float(np.max(r.series["Mw"]) - r.series["Mw"][-1]),
     "Vw_before_close_0.5s_m_s": _vw_before_close,

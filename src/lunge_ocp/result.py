@@ -133,10 +133,10 @@ class SimulationResult:
             out["Vc_opening_m_s"] = self.speed_at_opening()
             out["ke_whale_opening_J"] = 0.5 * Mc * self.speed_at_opening() ** 2
             out["overdraining_thresholds"] = self.thresholds()
-            stage2 = (s["stage"] == 2) & (s["t"] > 0)
-            if np.any(stage2):
-                out["C_total_max"] = float(np.max(s["C_total"][s["stage"] >= 2]))
-                out["C_total_mean"] = float(np.mean(s["C_total"][s["stage"] >= 2]))
+            engulfing = s["stage"] >= 2
+            if np.any(engulfing & (s["t"] > 0)):  # at least one engulfment step was taken
+                out["C_total_max"] = float(np.max(s["C_total"][engulfing]))
+                out["C_total_mean"] = float(np.mean(s["C_total"][engulfing]))
         out["momentum_residual_N_s"] = self.momentum_residual()
         out.update(self.extra)
         if self.problem is not None:
