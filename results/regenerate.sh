@@ -23,10 +23,10 @@ run sensitivity problems/ocp/min_energy_shove.yaml --out results/sweeps/sensitiv
 run species-scaling problems/sweeps/species_scaling.yaml --out results/sweeps/species_scaling --overwrite
 # The BLFm fitted to the 112 tagged blue-whale lunges as a user types it (the template's
 # variants and baselines, every scheme), each fitted lunge against its minimum-energy optimum
-# (--compare-optimal), and results/tags/REPORT.md.
+# (--compare-optimal), and results/tags/REPORT.md with the fit profiled over fixed τ.
 run fit-records problems/tags/blue_whale_fit.yaml problems/tags/blue_whale_lunges.csv \
   --compare-optimal --out results/tags --overwrite
-run fit-report results/tags
+run fit-report results/tags --time-scales 0.531,0.64,0.749,0.9,1.1
 # Timings of this machine (results/bench.json; the docs' benchmark tables are read from it).
 echo "+ lunge-ocp bench --baseline --fits-lunges 0 > results/bench.json" >&2
 lunge-ocp bench --baseline --fits-lunges 0 > results/bench.json

@@ -223,3 +223,24 @@ def test_a_lunge_s_fit_does_not_depend_on_the_session(monkeypatch):
     np.testing.assert_allclose(a.Vc_model, b.Vc_model, rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.measured, b.measured, rtol=0, atol=1e-9)
     assert a.rms_m_s == pytest.approx(b.rms_m_s, rel=1e-9)
+
+
+def test_the_time_scale_profile_holds_a_free_time_scale(tmp_path: Path):
+    """fit-report --time-scales refits at each τ with τ held there, also when the file frees
+    it.  Two lunges whose free fits end at τ ≈ 0.59: held at 0.9 (closure 5.28 s, beyond
+    every fitted closure of these lunges) the median RMS is 0.086 m/s against 0.037 at 0.6.
+    A profile that only set the template's τ (the defect) left τ free, and both rows were
+    the free fit again (equal RMS to its tolerance)."""
+    import json
+
+    from lunge_ocp.commands.fit_report import time_scale_profile
+
+    out = tmp_path / "fits"
+    main(["fit-records", str(FIT), str(RECORDS), *SETS, "--lunges",
+          "bw180904-44/10,bw180905-42/15", "--no-forecast", "--no-figures", "--out", str(out),
+          "--quiet"])
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    summary["_folder"] = str(out)
+    rows = {r["time_scale"]: r for r in time_scale_profile(summary, [0.6, 0.9], 1, "serial")}
+    assert rows[0.6]["converged"] == rows[0.9]["converged"] == 2
+    assert rows[0.9]["median_rms_m_s"] > 1.5 * rows[0.6]["median_rms_m_s"]

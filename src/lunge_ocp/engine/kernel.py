@@ -62,12 +62,20 @@ BATCH_FIELDS: tuple[str, ...] = tuple(
 
 _STATUS = STATE_NAMES.index("status")
 
-#: Blocks of runs one thread advances at once, their steps interleaved (see ``emit_c``).
-#: Measured on run 1040 (2-core EPYC, AVX2 on 128-bit units): 1 and 2 slots about equal
-#: once the clock table is on (2 spill more registers), 3 and 4 slower.
-SLOTS = 1
+#: Blocks of runs one thread of a SIMD kernel advances at once, their steps interleaved
+#: (see ``emit_c``), so that the CPU overlaps two blocks' dependency chains.  Measured on
+#: run 1040 with ``bench``'s batch ratio, 8 pairs of processes in turn on a 2-core Zen 3
+#: (AVX2 on 256-bit units; medians): 2 slots with 4 unrolled steps give the lanes 3.67×
+#: the scalar loop on one core against 3.15× for 1 slot with 8, the batch on both cores
+#: 376,000 runs/s against 359,000 (the second thread gains less with 2 slots).  On Zen 1
+#: (128-bit units) 1 and 2 slots were about equal, 3 and 4 slower.  The scalar loop
+#: (``lanes=1``, the benchmark's reference) is the plain loop it was: one run at a time,
+#: 8 steps between two looks.
+SLOTS = 2
 #: Steps between two looks at the blocks' status (see ``c_emitter._driver``).
-UNROLL = 8
+UNROLL = 4
+#: The scalar C loop's slots and unrolled steps (``lanes=1``).
+SCALAR_SLOTS, SCALAR_UNROLL = 1, 8
 #: Read the step's clock-only part from a table (see ``c_emitter._driver``)...
 TABLE = True
 #: ... when the table (``limit × columns × lanes`` doubles) is at most this large.
@@ -527,13 +535,14 @@ def _kernel_source(
     )
     if record:
         return head + emit_record_c(F, lanes, len(STATE_NAMES))
-    source = head + emit_c(F, lanes, SLOTS, UNROLL, table and TABLE)
+    slots, unroll = (SLOTS, UNROLL) if lanes > 1 else (SCALAR_SLOTS, SCALAR_UNROLL)
+    source = head + emit_c(F, lanes, slots, unroll, table and TABLE)
     nt = int(re.search(r"#define NT (\d+)\n", source).group(1))  # type: ignore[union-attr]
     # A tiny dt: compute the clock instead.  ``limit`` is the requesting batch's; a later
     # batch of the same kernel (the key holds no τ taken as a parameter) may have a longer
     # mouth clock, its table then larger by at most the ratio of the time scales.
     if nt * lanes * 8 * limit > TABLE_BYTES:
-        source = head + emit_c(F, lanes, SLOTS, UNROLL, False)
+        source = head + emit_c(F, lanes, slots, unroll, False)
     return source
 
 
