@@ -90,3 +90,23 @@ def test_the_count_of_numbers_per_lunge_is_the_fit_s(folder: Path):
     k = next(r["n_params"] for r in comp if (r["model"], r["scheme"]) == ("blfm", "in_sample"))
     text = write_report(folder).read_text(encoding="utf-8")
     assert f"with {k} numbers per lunge" in text
+
+
+def test_the_time_scale_sentence_follows_the_profile(folder: Path, monkeypatch):
+    """The report's sentence on τ quotes the profile's rows: its least and largest median
+    RMS, the row at the template's τ and the rows where a fit failed (a profile with other
+    numbers, here one made up, gives another sentence)."""
+    from lunge_ocp.commands import fit_report
+
+    rows = [{"time_scale": 0.6, "t_close_s": 3.52, "lunges": 5, "converged": 5,
+             "median_rms_m_s": 0.041, "ids": []},
+            {"time_scale": 0.749, "t_close_s": 4.40, "lunges": 5, "converged": 4,
+             "median_rms_m_s": 0.052, "ids": []},
+            {"time_scale": 0.9, "t_close_s": 5.28, "lunges": 5, "converged": 5,
+             "median_rms_m_s": 0.087, "ids": []}]
+    monkeypatch.setattr(fit_report, "time_scale_profile", lambda *a, **k: rows)
+    text = write_report(folder, time_scales=(0.6, 0.749, 0.9)).read_text(encoding="utf-8")
+    assert ("the median RMS runs from 0.041 m/s at τ = 0.6 (closure 3.52 s) to 0.087 m/s "
+            "at τ = 0.9 (closure 5.28 s); at the template's τ = 0.749 it is 0.052 m/s; not "
+            "every fit converged at τ = 0.749 (4 of 5)") in text
+    assert "--time-scales 0.6,0.749,0.9`" in text

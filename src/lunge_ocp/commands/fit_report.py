@@ -649,37 +649,31 @@ def _identifiability(s: dict[str, Any], free: list[str], profile: list[dict[str,
         "no standard error. " + _tradeoff(s, free) + _bound_note(s, free)
         + _variant_note(s)
     )
-    if profile and "mouth.time_scale" in free:
-        rows = [p for p in profile if p["median_rms_m_s"] is not None]
-        if rows:
-            best = min(rows, key=lambda p: p["median_rms_m_s"])
-            worst = max(rows, key=lambda p: p["median_rms_m_s"])
-            tau = s["template"]["mouth"]["time_scale"]
-            at_tau = next((p for p in rows if abs(p["time_scale"] - tau) <= 1e-3 * tau), None)
-            text += (
-                f" **How the data fix τ**: held at each value of the profile (table below, "
-                f"the same {rows[0]['lunges']} lunges, the other parameters fitted again), the "
-                f"median RMS runs from {best['median_rms_m_s']:.3f} m/s at τ = "
-                f"{best['time_scale']:g} (closure {best['t_close_s']:.2f} s) to "
-                f"{worst['median_rms_m_s']:.3f} m/s at τ = {worst['time_scale']:g} (closure "
-                f"{worst['t_close_s']:.2f} s)"
-                + (f"; at the species' median τ = {tau:.3g} it is "
-                   f"{at_tau['median_rms_m_s']:.3f} m/s" if at_tau else "")
-                + ". Each RMS is over that τ's own window (opening to its closure).")
-    if profile and "mouth.time_scale" not in free:
-        best = min(profile, key=lambda p: p["median_rms_m_s"] if p["median_rms_m_s"]
-                   is not None else 9e9)
+    rows = [p for p in profile if p["median_rms_m_s"] is not None]
+    if rows:
+        best = min(rows, key=lambda p: p["median_rms_m_s"])
+        worst = max(rows, key=lambda p: p["median_rms_m_s"])
         tau = s["template"]["mouth"]["time_scale"]
+        at_tau = next((p for p in rows if abs(p["time_scale"] - tau) <= 1e-3 * tau), None)
+        failed = [p for p in profile if p["converged"] < p["lunges"]]
         text += (
-            " `mouth.time_scale` is not a free parameter of the collocation (its mesh follows "
-            "the mouth's clock); profiled over fixed values (table below, the same lunges), "
-            f"the median RMS is lowest at τ = {best['time_scale']:g} (closure "
-            f"{best['t_close_s']:.2f} s) among those tried, against τ = {tau:.3g} (closure "
-            f"{s['fit_window']['t_close_s']:.2f} s, the measured median mouth-open time) of "
-            "the preset. Each RMS is over that τ's own window (opening to its closure), and a "
-            "shorter window leaves out the end of the deceleration, so the profile shows that "
-            "mouths much longer than the measured one do not fit these traces (the fits fail "
-            "or the RMS grows several-fold), not that a shorter one is better.")
+            (" **How the data fix τ**: held at each value of the profile"
+             if "mouth.time_scale" in free else
+             f" `mouth.time_scale` is fixed in this fit (τ = {tau:.3g}, closure "
+             f"{s['fit_window']['t_close_s']:.2f} s); held at each value of the profile")
+            + f" (table below, the same {rows[0]['lunges']} lunges, the other parameters "
+            f"fitted again), the median RMS runs from {best['median_rms_m_s']:.3f} m/s at "
+            f"τ = {best['time_scale']:g} (closure {best['t_close_s']:.2f} s) to "
+            f"{worst['median_rms_m_s']:.3f} m/s at τ = {worst['time_scale']:g} (closure "
+            f"{worst['t_close_s']:.2f} s)"
+            + (f"; at the template's τ = {tau:.3g} it is "
+               f"{at_tau['median_rms_m_s']:.3f} m/s" if at_tau else "")
+            + ("; not every fit converged at τ = "
+               + ", ".join(f"{p['time_scale']:g} ({p['converged']} of {p['lunges']})"
+                           for p in failed) if failed else "")
+            + ". Each RMS is over that τ's own window (opening to its closure): a shorter "
+            "window leaves out the end of the deceleration, so a lower RMS at a shorter τ "
+            "is not by itself a better account of the whole lunge.")
     return text
 
 
