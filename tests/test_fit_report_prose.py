@@ -110,3 +110,7 @@ def test_the_time_scale_sentence_follows_the_profile(folder: Path, monkeypatch):
             "at τ = 0.9 (closure 5.28 s); at the template's τ = 0.749 it is 0.052 m/s; not "
             "every fit converged at τ = 0.749 (4 of 5)") in text
     assert "--time-scales 0.6,0.749,0.9`" in text
+    # ... and the figure beside it, written through the folder's manifest like REPORT.md.
+    png = folder / "time_scale_profile.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "time_scale_profile.png" in (folder / ".lunge-ocp-output").read_text(encoding="utf-8")

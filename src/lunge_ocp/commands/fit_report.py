@@ -191,12 +191,41 @@ def write_report(folder: str | Path, time_scales: Sequence[float] = (),
         if time_scales else []
     try:
         text = render(summary, data.fits, residuals, profile, predictions) + optimal_section(folder)
+        figure = _profile_figure(summary, data.fits, profile) if profile else None
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
         # A hand-edited folder can hold any value under a known key.
         raise ProblemError(str(folder / "summary.json"), None, _NO_VALUE,
                            f"a fit-records folder as lunge-ocp wrote it (its values do not "
                            f"read: {type(exc).__name__} {exc})") from None
+    if figure is not None:
+        from ..fit.fit_figures import PROFILE_FIGURE  # deferred: core.lazy
+
+        write_into_package_folder(folder, PROFILE_FIGURE, figure)
     return write_into_package_folder(folder, "REPORT.md", text)
+
+
+def _profile_medians(summary: dict[str, Any], fits: list[dict[str, str]],
+                     profile: list[dict[str, Any]]) -> dict[str, float] | None:
+    """The free fit's median τ and median RMS on the profile's lunges (None: τ fixed)."""
+    if "mouth.time_scale" not in summary["free_parameters"]:
+        return None
+    ids = {r["lunge"] for r in profile[0].get("ids", [])}
+    ok = [r for r in fits if r["lunge"] in ids and r["status"] == "converged"]
+    if not ok:
+        return None
+    return {"time_scale": float(np.median([_f(r["time_scale"]) for r in ok])),
+            "median_rms_m_s": float(np.median([_f(r["rms_m_s"]) for r in ok]))}
+
+
+def _profile_figure(summary: dict[str, Any], fits: list[dict[str, str]],
+                    profile: list[dict[str, Any]]) -> bytes:
+    """``time_scale_profile.png``: the profile's median RMS against τ, the free fit's."""
+    from ..fit.fit_figures import time_scale_profile_png  # deferred: core.lazy
+
+    problem, _config, _setups = load_template(summary["problem_file"],
+                                              summary.get("overrides", []))
+    return time_scale_profile_png(profile, summary, _profile_medians(summary, fits, profile),
+                                  problem)
 
 
 def _q(stats: dict[str, Any], key: str = "median", fmt: str = ".3g") -> str:
@@ -435,18 +464,19 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
     lines += ["", _identifiability(s, free, profile), ""]
     if profile:
         lines += ["### Mouth time scale, profiled", "",
+                  "Figure: `time_scale_profile.png` (the median RMS against τ, with the free "
+                  "fit's and τ's bounds).", "",
                   "| mouth.time_scale | t_close (s) | lunges | converged | median RMS (m/s) |",
                   "|---|---|---|---|---|"]
         ids = {r["lunge"] for r in profile[0].get("ids", [])}
         same = [_f(r["rms_m_s"]) for r in fits if r["lunge"] in ids and r["status"] == "converged"]
-        if same and "mouth.time_scale" in free:
+        fitted = _profile_medians(s, fits, profile)
+        if same and fitted is not None:
             # The fit's own τ differs lunge by lunge: its median, and the median closure.
-            taus = [_f(r["time_scale"]) for r in fits
-                    if r["lunge"] in ids and r["status"] == "converged"]
             tau0 = s["template"]["mouth"]["time_scale"]
-            lines.append(f"| fitted per lunge (median {float(np.median(taus)):.3g}) | "
-                         f"{s['fit_window']['t_close_s'] * float(np.median(taus)) / tau0:.2f} "
-                         f"| {len(ids)} | {len(same)} | {float(np.median(same)):.3f} |")
+            lines.append(f"| fitted per lunge (median {fitted['time_scale']:.3g}) | "
+                         f"{s['fit_window']['t_close_s'] * fitted['time_scale'] / tau0:.2f} "
+                         f"| {len(ids)} | {len(same)} | {fitted['median_rms_m_s']:.3f} |")
         elif same:
             lines.append(f"| {s['template']['mouth']['time_scale']:.3g} (this fit) | "
                          f"{s['fit_window']['t_close_s']:.2f} | {len(ids)} | {len(same)} | "

@@ -66,6 +66,8 @@ DEFERRED: dict[str, dict[str, str]] = {
     "fit.run": {"lunge_ocp.fit.fit_figures": _PLOTS + " (not with --no-figures, nor in "
                 "the workers)"},
     "fit.optimal_compare": {"lunge_ocp.fit.compare_figures": _PLOTS},
+    "commands.fit_report": {"lunge_ocp.fit.fit_figures": _PLOTS + " (the τ profile's figure, "
+                            "only with --time-scales)"},
     "ocp.solve": {"lunge_ocp.ocp.optimum_figures": _PLOTS},
     "ocp.transcription": {
         "scipy.interpolate": _SCIPY_FIT + " (a tracking record read as a spline)",

@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -24,11 +25,14 @@ import numpy as np  # noqa: E402
 from ..inputs.species import whale_label  # noqa: E402
 from .results import SCHEMES  # noqa: E402
 
-__all__ = ["plot_fits", "FIT_FIGURES", "MAX_PANELS", "grid_shape", "PARAMETER_UNITS"]
+__all__ = ["plot_fits", "FIT_FIGURES", "MAX_PANELS", "grid_shape", "PARAMETER_UNITS",
+           "time_scale_profile_png", "PROFILE_FIGURE"]
 
 FIT_FIGURES = ("fits_grid.png", "parameters.png", "residuals.png", "comparison.png",
                "timing.png")
 MAX_PANELS = 16
+#: The figure of ``fit-report --time-scales`` (:func:`time_scale_profile_png`).
+PROFILE_FIGURE = "time_scale_profile.png"
 #: Units of the parameters a fit may free (axis labels).
 PARAMETER_UNITS = {"wall_force.opening_gain": "s⁻²", "wall_force.closing_gain": "s⁻²",
                    "drag.CD1": "–", "drag.CD2": "–", "drag.CD34": "–", "drag.CDww": "–",
@@ -220,3 +224,60 @@ def plot_timing(run: Any, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def time_scale_profile_png(profile: list[dict[str, Any]], summary: dict[str, Any],
+                           fitted: dict[str, float] | None, problem: Any) -> bytes:
+    """The fit profiled over the mouth's time scale (``fit-report --time-scales``), as PNG.
+
+    Parameters
+    ----------
+    profile : rows of :func:`lunge_ocp.commands.fit_report.time_scale_profile`
+        (``time_scale, t_close_s, lunges, converged, median_rms_m_s``)
+    summary : the folder's ``summary.json`` (the template's τ and closure, τ's bounds)
+    fitted : ``{"time_scale", "median_rms_m_s"}`` of the free fit on the same lunges
+        (medians), or None where τ is fixed
+    problem : the fit's template problem (the whale of the title)
+
+    Returns
+    -------
+    The PNG's bytes (written by the caller into the fit's folder, atomically).
+    """
+    rows = sorted((r for r in profile if r["median_rms_m_s"] is not None),
+                  key=lambda r: r["time_scale"])
+    tau0 = float(summary["template"]["mouth"]["time_scale"])
+    t_close = float(summary["fit_window"]["t_close_s"])
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    x = np.array([r["time_scale"] for r in rows], float)
+    y = np.array([r["median_rms_m_s"] for r in rows], float)
+    ax.plot(x, y, "o-", color="tab:blue", label="τ held at the value (the others fitted)")
+    for r in rows:
+        if r["converged"] < r["lunges"]:
+            ax.annotate(f"{r['converged']}/{r['lunges']} converged",
+                        (r["time_scale"], r["median_rms_m_s"]), fontsize=7,
+                        textcoords="offset points", xytext=(4, 6))
+    if fitted is not None:
+        ax.plot([fitted["time_scale"]], [fitted["median_rms_m_s"]], "s", color="tab:red",
+                label=f"τ fitted per lunge (medians: τ {fitted['time_scale']:.3g})")
+    ax.axvline(tau0, color="k", ls="--", lw=1, label=f"template's τ = {tau0:.3g}")
+    bounds = (summary.get("parameters", {}).get("mouth.time_scale") or {}).get("bounds")
+    if bounds:
+        for b in bounds:
+            ax.axvline(float(b), color="0.5", ls=":", lw=1)
+        ax.plot([], [], color="0.5", ls=":", lw=1, label="τ's bounds in the fit")
+    ax.set_xlabel("mouth.time_scale τ [–]")
+    ax.set_ylabel("median RMS over each fit's window [m/s]")
+    top = ax.secondary_xaxis("top", functions=(lambda t: t * t_close / tau0,
+                                               lambda c: c * tau0 / t_close))
+    top.set_xlabel("mouth closure after opening [s]")
+    ax.margins(y=0.12)  # room for the notes on the points
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    n = rows[0]["lunges"] if rows else 0
+    fig.suptitle(f"{getattr(problem, 'name', '')}: the fit profiled over the mouth's time "
+                 f"scale\n{whale_label(problem)}; {n} lunges", fontsize=10)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    return buf.getvalue()

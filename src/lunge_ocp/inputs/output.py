@@ -583,22 +583,26 @@ def check_output_file(path: str | Path, inputs: Iterable[Any] = (), overwrite: b
     return p
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write a text file through a temporary sibling and a rename (complete or absent)."""
+def write_text_atomic(path: str | Path, text: str | bytes) -> None:
+    """Write a file (text, or bytes such as a PNG) through a temporary sibling and a rename
+    (complete or absent)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(f".{p.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
-        tmp.write_text(text, encoding="utf-8")
+        if isinstance(text, bytes):
+            tmp.write_bytes(text)
+        else:
+            tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, p)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
 
 
-def write_into_package_folder(folder: str | Path, name: str, text: str,
+def write_into_package_folder(folder: str | Path, name: str, text: str | bytes,
                               field: str = "FOLDER") -> Path:  # fmt: skip
-    """Add (or replace) one text file in a folder lunge-ocp wrote, atomically.
+    """Add (or replace) one file in a folder lunge-ocp wrote, atomically.
 
     Parameters
     ----------
@@ -608,8 +612,8 @@ def write_into_package_folder(folder: str | Path, name: str, text: str,
         The file's name inside it (``REPORT.md``).  An existing file is replaced
         only when the marker's manifest lists it (lunge-ocp wrote it); a folder,
         a link or a file of the user's there is refused.
-    text : str
-        The file's contents.
+    text : str or bytes
+        The file's contents (text, or the bytes of a figure).
     field : str
         The argument that named the folder, for the message.
 
