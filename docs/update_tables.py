@@ -115,7 +115,7 @@ LAYER_ROLES = {
            "(CollocationNLP), solution, replay, guess, objective terms and constraints, the "
            "solve and its gates",
     "sweep": "sweep designs, runner, executors, indices, sensitivities, OCP sweeps, the "
-             "backend agreement measurement, figures",
+             "backend agreement measurement, the species scaling study, figures",
     "fit": "tag records fitted lunge by lunge: opening rule, per-lunge OCP, batched replay "
            "gate, figures",
     "commands": "the command line and whole-report writers; they import the library, never "

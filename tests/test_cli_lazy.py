@@ -45,6 +45,26 @@ def test_help_loads_no_heavy_library():
     assert _loaded_after(_cli("--help")) == set()
 
 
+def _every_command() -> list[str]:
+    """Every subcommand of ``lunge-ocp``, the core ones and every EXTENSIONS module's."""
+    from lunge_ocp.commands.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return sorted(sub.choices)
+
+
+@pytest.mark.parametrize("command", _every_command())
+def test_every_command_s_help_loads_no_heavy_library(command):
+    """``lunge-ocp CMD --help`` answers at once for every command (including one added
+    later to EXTENSIONS): a command module imports its implementation when the command
+    runs (the fits, the sweeps and the benchmarks imported CasADi, scipy or matplotlib at
+    their tops: `fit-records --help` took 1.6 s)."""
+    code = ("import sys\nfrom lunge_ocp.commands.cli import main\n"
+            f"try:\n    main([{command!r}, '--help'])\nexcept SystemExit:\n    pass")
+    assert _loaded_after(code) == set(), command
+
+
 def test_import_lunge_ocp_loads_no_heavy_library():
     assert _loaded_after("import lunge_ocp") == set()
 

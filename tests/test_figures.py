@@ -56,7 +56,7 @@ def test_controls_labels_fit_in_the_figure(tmp_path):
 
 def _scaling_tables():
     """The committed species-scaling fits, drawn as their power laws at the swept lengths."""
-    from lunge_ocp.commands.scaling import QUANTITIES
+    from lunge_ocp.sweep.species_scaling import QUANTITIES
 
     summary = json.loads((RESULTS / "sweeps" / "species_scaling" / "summary.json").read_text())
     tables = {}
@@ -71,7 +71,7 @@ def _scaling_tables():
 def test_scaling_axes_show_body_lengths():
     """The length axis of every panel is labelled with lengths in metres (8 … 25 m), not with
     10¹ and 2×10¹; axes spanning under two decades are labelled with values too."""
-    from lunge_ocp.commands.scaling import scaling_figure
+    from lunge_ocp.sweep.species_scaling import scaling_figure
 
     tables, summary = _scaling_tables()
     fig = scaling_figure(tables, summary)

@@ -21,10 +21,7 @@ from pathlib import Path
 from ..core.errors import EXIT_OK, UsageError
 from ..core.progress import note
 from .arguments import check_at_least_one
-from .fit_bench import fits_bench
-from .ocp_bench import run_bench
 from .optimal_control import reference_problems
-from .sweep_bench import batch_ratio, batch_rows, simulate_rows, sobol_rows, startup_rows
 
 __all__ = ["add_commands"]
 
@@ -41,6 +38,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     problems = reference_problems(args.problems)
     if not problems.is_dir():  # before any work or progress line
         raise UsageError(f"--problems {problems}: expected a folder of the reference OCP files")
+    # The members (the engine, CasADi, the fits) load when the command runs: core.lazy.
+    from .fit_bench import fits_bench
+    from .ocp_bench import run_bench
+    from .sweep_bench import batch_ratio, batch_rows, simulate_rows, sobol_rows, startup_rows
+
     # Where it was measured: a machine shared with other work inflates the wall times.
     report: dict = {"machine": {"cpus": os.cpu_count(), "load_average": list(os.getloadavg())}}
     if "startup" in only:

@@ -13,24 +13,15 @@ from functools import partial
 from pathlib import Path
 
 from ..core.errors import EXIT_NOT_CONVERGED, EXIT_OK, UsageError
+from ..core.vocabulary import EXECUTORS
+from ..fit.compare_settings import GAIN_MARGIN, THRUST_MODES
 from ..fit.opening import SEARCH_S, SMOOTH_S
-from ..fit.optimal_compare import (
-    GAIN_MARGIN,
-    THRUST_MODES,
-    compare_optimal,
-    report_defects,
-    write_optimal_files,
-)
-from ..fit.run import fit_records, write_fit_folder
-from ..inputs.output import check_output, default_output
-from ..sweep.executors import EXECUTORS
 from .arguments import (
     add_executor_arguments,
     add_output_arguments,
     add_problem_arguments,
     check_workers,
 )
-from .fit_report import read_fit_folder, write_report
 
 __all__ = ["add_commands"]
 
@@ -45,6 +36,12 @@ def _cmd_fit_records(args: argparse.Namespace) -> int:
     if not 1 <= args.compare_margin < float("inf"):
         raise UsageError(f"--compare-margin = {args.compare_margin}: expected a number ≥ 1 "
                          "(the fitted gains must lie within the bounds)")
+    # The fits (CasADi, scipy) load when the command runs, not for its --help: core.lazy.
+    from ..fit.optimal_compare import compare_optimal, report_defects, write_optimal_files
+    from ..fit.run import fit_records, write_fit_folder
+    from ..inputs.output import check_output, default_output
+    from .fit_report import write_report
+
     out = args.out if args.out is not None else default_output(Path("out") / "fits",
                                                                args.file.stem, args.overrides)
     inputs = [args.file, args.records]
@@ -152,6 +149,8 @@ def _floats(text: str) -> tuple[float, ...]:
 
 
 def _cmd_fit_report(args: argparse.Namespace) -> int:
+    from .fit_report import read_fit_folder, write_report  # deferred: core.lazy
+
     if args.profile_every < 1:
         raise UsageError(f"--profile-every = {args.profile_every}: expected an integer ≥ 1")
     read_fit_folder(args.folder)  # every check before any work (the profile refits)

@@ -18,10 +18,6 @@ from ..core.errors import EXIT_NOT_CONVERGED, EXIT_OK, UsageError, one_line
 from ..core.limits import collocation_cap_message
 from ..core.parameter_sets import shipped_folder
 from ..inputs.input_files import check_input_file
-from ..inputs.output import check_output, check_output_file, default_output
-from ..ocp.declaration import load_ocp_problem
-from ..ocp.solve import solve_to_folder
-from ..ocp.speed_record import make_speed_record
 from .arguments import (
     add_executor_arguments,
     add_output_arguments,
@@ -43,6 +39,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         overrides.append(f"ocp.initial_guess.warm_start={json.dumps(str(args.warm_start.resolve()))}")
     if args.intervals is not None and not 4 <= args.intervals <= 5000:
         raise UsageError(f"--intervals = {args.intervals}: expected an integer in [4, 5000]")
+    # The loader (pydantic) and the solver (CasADi) load when the command runs: core.lazy.
+    from ..inputs.output import check_output, default_output
+    from ..ocp.declaration import load_ocp_problem
+    from ..ocp.solve import solve_to_folder
+
     problem = load_ocp_problem(args.file, overrides)
     too_many = collocation_cap_message(problem.ocp.transcription, args.intervals)
     if args.intervals is not None and too_many:
@@ -101,8 +102,10 @@ def reference_problems(given: Path | None) -> Path:
 def _cmd_report(args: argparse.Namespace) -> int:
     problems = reference_problems(args.problems)
     check_workers(args.workers)
-    check_output(args.out, [problems], args.overwrite)
+    from ..inputs.output import check_output  # deferred: core.lazy
     from .ocp_report import write_report
+
+    check_output(args.out, [problems], args.overwrite)
     ok = write_report(problems, Path(args.out), progress=not args.quiet,
                       overwrite=args.overwrite, executor=args.executor, workers=args.workers)
     print(f"-> {Path(args.out) / 'REPORT.md'}")
@@ -118,6 +121,9 @@ def _cmd_make_record(args: argparse.Namespace) -> int:
                                "an integer seed >= 0")):
         if not ok:
             raise UsageError(f"{flag} = {v}: expected {what}")
+    from ..inputs.output import check_output_file  # deferred: core.lazy
+    from ..ocp.speed_record import make_speed_record
+
     check_output_file(args.out, [args.file], args.overwrite)
 
     rec = make_speed_record(args.file, args.out, sd_m_s=args.sd, seed=args.seed, dt_s=args.dt,

@@ -10,11 +10,6 @@ from pathlib import Path
 from ..core.errors import EXIT_NOT_CONVERGED, EXIT_OK, UsageError
 from ..core.parameter_sets import shipped_folder
 from ..core.vocabulary import EXECUTORS
-from ..inputs.output import check_output, default_output
-from ..sweep.agreement import check_backends
-from ..sweep.design import load_sweep
-from ..sweep.runner import run_sweep
-from ..sweep.sensitivity import sensitivity_command
 from .arguments import add_output_arguments, add_problem_arguments, cores
 
 __all__ = ["add_commands"]
@@ -23,6 +18,11 @@ __all__ = ["add_commands"]
 def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers = {args.workers}: expected at least 1")
+    # The sweeps (the engine, CasADi) load when the command runs, not for its --help.
+    from ..inputs.output import default_output
+    from ..sweep.design import load_sweep
+    from ..sweep.runner import run_sweep
+
     plan = load_sweep(args.file, args.overrides)
     out = args.out if args.out is not None else default_output(Path("out") / "sweeps",
                                                                args.file.stem, args.overrides)
@@ -44,6 +44,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from ..inputs.output import check_output, default_output  # deferred: core.lazy
+    from ..sweep.sensitivity import sensitivity_command
+
     out = args.out if args.out is not None else default_output(Path("out") / "sensitivity",
                                                                args.file.stem, args.overrides)
     check_output(out, [args.file], args.overwrite)  # before the work, not after
@@ -56,6 +59,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 def _cmd_check_backends(args: argparse.Namespace) -> int:
     if args.samples < 1:
         raise UsageError(f"--samples = {args.samples}: expected at least 1")
+    from ..sweep.agreement import check_backends  # deferred: core.lazy
+
     report = check_backends(args.problems, args.samples, args.seed)
     print(json.dumps(report, indent=None if args.compact else 2))
     print(f"compiled vs numpy: {report['runs']:,} runs, largest relative difference "

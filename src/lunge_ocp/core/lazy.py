@@ -23,6 +23,8 @@ _SALIB = "SALib (with scipy.stats and pandas, ~1 s) only for the designs and ind
 _SCIPY_FIT = ("scipy (~0.3 s of every optimal-control command's start-up) only for a fit: "
               "a minimum-energy solve reads no record and estimates nothing")
 _COMMAND = "the command's implementation loads when the command runs, not for --help"
+_RUNS = ("the command's implementation loads when the command runs, not for the command's "
+         "own --help or an argument error")
 
 #: importing module -> {imported module -> reason}.  ``importlib.import_module`` with a
 #: computed name is entered under the name ``importlib.import_module``.
@@ -42,6 +44,16 @@ DEFERRED: dict[str, dict[str, str]] = {
         "solver, CasADi and scipy",
         "lunge_ocp.ocp.session": "PEP 562 re-export: ocp.declaration (validate) without the "
         "solver, CasADi and scipy",
+    },
+    "fit.__init__": {
+        "lunge_ocp.fit.lunge": "PEP 562 re-export: a fit constant (a command's --help) without "
+        "the solver, CasADi and scipy",
+        "lunge_ocp.fit.opening": "PEP 562 re-export: a fit constant (a command's --help) "
+        "without the solver, CasADi and scipy",
+        "lunge_ocp.fit.run": "PEP 562 re-export: a fit constant (a command's --help) without "
+        "the solver, CasADi and scipy",
+        "lunge_ocp.fit.tag_records": "PEP 562 re-export: a fit constant (a command's --help) "
+        "without the solver, CasADi and scipy",
     },
     "sweep.__init__": {
         "lunge_ocp.engine.batch": "PEP 562 re-export: sweep.design (validate) without the "
@@ -82,7 +94,31 @@ DEFERRED: dict[str, dict[str, str]] = {
     "commands.optimal_control": {
         "lunge_ocp.commands.ocp_report": "ocp-report (its sweeps, the paper's runs and "
         "matplotlib, ~0.4 s) only when it runs: `solve --no-figures` draws nothing",
+        "lunge_ocp.inputs.output": _RUNS + " (pydantic)",
+        "lunge_ocp.ocp.declaration": _RUNS + " (pydantic)",
+        "lunge_ocp.ocp.solve": _RUNS + " (CasADi)",
+        "lunge_ocp.ocp.speed_record": _RUNS + " (the engine)",
     },
+    "commands.fits": {
+        "lunge_ocp.fit.optimal_compare": _RUNS + " (CasADi, scipy)",
+        "lunge_ocp.fit.run": _RUNS + " (CasADi, scipy)",
+        "lunge_ocp.inputs.output": _RUNS + " (pydantic)",
+        "lunge_ocp.commands.fit_report": _RUNS + " (CasADi, scipy)",
+    },
+    "commands.studies": {
+        "lunge_ocp.inputs.output": _RUNS + " (pydantic)",
+        "lunge_ocp.sweep.design": _RUNS + " (pydantic)",
+        "lunge_ocp.sweep.runner": _RUNS + " (the engine, CasADi)",
+        "lunge_ocp.sweep.sensitivity": _RUNS + " (CasADi)",
+        "lunge_ocp.sweep.agreement": _RUNS + " (the engine)",
+    },
+    "commands.bench": {
+        "lunge_ocp.commands.fit_bench": _RUNS + " (CasADi, scipy)",
+        "lunge_ocp.commands.ocp_bench": _RUNS + " (CasADi)",
+        "lunge_ocp.commands.sweep_bench": _RUNS + " (the engine, CasADi)",
+    },
+    "commands.scaling": {"lunge_ocp.sweep.species_scaling": _RUNS + " (the sweeps, "
+                         "matplotlib)"},
     "commands.sweep_bench": {
         "SALib.analyze.sobol": "the first import of SALib is what the sobol row measures",
         "SALib.sample.sobol": "the first import of SALib is what the sobol row measures",

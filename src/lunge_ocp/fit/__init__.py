@@ -11,9 +11,29 @@
 * :mod:`.fit_figures` draws the figures.
 """
 
-from .lunge import FitSetup, fit_lunge
-from .opening import find_opening
-from .run import fit_records
-from .tag_records import Lunge, read_records
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __all__ = ["FitSetup", "fit_lunge", "find_opening", "Lunge", "read_records", "fit_records"]
+
+#: Re-exports, loaded on first access (PEP 562): a command's parser reads a constant of
+#: ``fit.opening`` without loading the solver (CasADi, scipy); see ``core/lazy.py``.
+_EXPORTS = {"FitSetup": "lunge", "fit_lunge": "lunge", "find_opening": "opening",
+            "fit_records": "run", "Lunge": "tag_records", "read_records": "tag_records"}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    module = _EXPORTS[name]
+    if module == "lunge":
+        mod = importlib.import_module("lunge_ocp.fit.lunge")
+    elif module == "opening":
+        mod = importlib.import_module("lunge_ocp.fit.opening")
+    elif module == "run":
+        mod = importlib.import_module("lunge_ocp.fit.run")
+    else:
+        mod = importlib.import_module("lunge_ocp.fit.tag_records")
+    return getattr(mod, name)

@@ -53,6 +53,7 @@ from ..ocp.session import OcpSession, StructureMismatch
 from ..ocp.solution import OcpSolution
 from ..ocp.solve import diagnose_infeasibility, run_checks
 from ..sweep.executors import make_executor, map_with_progress
+from .compare_settings import GAIN_MARGIN, THRUST_MODES
 from .run import _cell
 
 __all__ = ["CompareRun", "compare_optimal", "compare_lunge", "write_optimal_files",
@@ -61,12 +62,6 @@ __all__ = ["CompareRun", "compare_optimal", "compare_lunge", "write_optimal_file
 
 #: The objective of both problems (weights of ocp.objective; min_energy_shove's).
 OBJECTIVE = {"thrust_work": 1.0, "engulfment_work": 1.0}
-#: Upper bound of the free shove gain, as a multiple of the larger fitted gain.  1: the
-#: smallest bound that contains the fitted lunge.  The optimum is bang-bang (the gain at
-#: its bound, then 0), so J_optimal falls as the bound widens: the ratio at margin 1 is the
-#: least over every bound containing the fitted gains — a whale that never pushed harder
-#: than it did could have saved at least that much.
-GAIN_MARGIN = 1.0
 #: The optimal gain is "at its bound" within this fraction of it.
 AT_BOUND_REL = 1e-3
 #: Status of a lunge whose fit leaves the wall no freedom (both fitted gains 0).
@@ -74,8 +69,6 @@ NO_ROOM = "fit_gains_zero"
 #: Relative tolerance of the check ``ratio ≥ 1``: Ipopt's tol (1e-8, on the scaled KKT
 #: error) moves J by far less; the margin covers the two solves' constraint residuals.
 RATIO_TOL = 1e-4
-#: ``prescribed``: thrust as in the fit; ``free``: per interval within [0, max prescribed].
-THRUST_MODES = ("prescribed", "free")
 #: Ipopt's success on a square system (every control fixed: the fitted lunge's solve has
 #: no degree of freedom): a point satisfying the constraints to its tolerance.
 SQUARE_SUCCESS = "Feasible_Point_Found"
