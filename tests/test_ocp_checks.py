@@ -429,3 +429,49 @@ def test_mesh_check_names_each_controls_integral_unit():
     assert control_integral_unit(shove, "thrust") == "N·s"
     assert control_integral_unit(shove, "wall") == "s^-1"
     assert control_integral_unit(force, "wall") == "N·s"
+
+
+def _mesh_numbers(mesh: dict) -> dict:
+    """The mesh check's result with every nested mapping flattened (exact comparison)."""
+    out = {}
+    for key, value in mesh.items():
+        if isinstance(value, dict):
+            out.update({f"{key}.{k}": v for k, v in _mesh_numbers(value).items()})
+        else:
+            out[key] = value
+    return out
+
+
+@pytest.mark.slow
+def test_the_mesh_check_built_ahead_gives_the_serial_numbers(monkeypatch):
+    """``solve`` builds the mesh check's NLP in a forked process while it solves
+    (``parallel=True``): the fine solve starts from the optimum as a session value, so
+    every number of the check equals the serial check's, bit for bit.  A child that fails
+    (here: at once) leaves the check to build the fine NLP itself, with the same numbers."""
+    from lunge_ocp.ocp import fine_mesh
+
+    if not fine_mesh.can_fork():
+        pytest.skip("no fork or one core")
+    problem = load_ocp_problem(OCP / "min_energy_shove.yaml")
+    serial = _mesh_numbers(solve_ocp(problem).mesh)
+    assert _mesh_numbers(solve_ocp(problem, parallel=True).mesh) == serial
+    seen = []
+    real = fine_mesh.FineMeshInAdvance.result
+
+    def watched(self, start):
+        out = real(self, start)
+        seen.append((out is not None, self.failure))
+        return out
+
+    monkeypatch.setattr(fine_mesh.FineMeshInAdvance, "result", watched)
+    assert _mesh_numbers(solve_ocp(problem, parallel=True).mesh) == serial
+    assert seen == [(True, None)]  # the child's fine solve was the one used
+
+    def broken(conn, *args):
+        conn.send(("error", "RuntimeError: broken on purpose"))
+        conn.close()
+
+    seen.clear()
+    monkeypatch.setattr(fine_mesh, "_child", broken)
+    assert _mesh_numbers(solve_ocp(problem, parallel=True).mesh) == serial
+    assert seen == [(False, "RuntimeError: broken on purpose")]

@@ -60,7 +60,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     print_level = 5 if args.verbose else None
     sol = solve_to_folder(problem, out, args.intervals, print_level, args.log,
                           figures=not args.no_figures, checks=not args.no_checks,
-                          overwrite=args.overwrite)
+                          overwrite=args.overwrite, parallel=True)
     s = sol.summary()
     line = (f"{problem.name}: {sol.status} ({sol.ipopt_status}) in {sol.iterations} iterations, "
             f"{sol.solve_s:.3f} s; J = {sol.objective_J:.6g} J, L(t_close) = {s['L_end_m']:.3f} m, "

@@ -19,6 +19,7 @@ from typing import Any
 from ..inputs.output import atomic_directory, write_csv, write_json
 from ..physics.forces import WALL_FORCE_LAWS
 from .declaration import OcpProblem, wall_law_of
+from .fine_mesh import FineMeshInAdvance, can_fork, fine_intervals, solve_fine
 from .guess import Guess, initial_guess
 from .names import FRAGILE, MESH_UNCONVERGED, REPLAY_MISMATCH, SOLUTION_COLUMNS
 from .replay import Replayer, mesh_control_change, replay, robustness
@@ -38,26 +39,38 @@ def _solve_once(problem: OcpProblem, guess: Guess, intervals: int | None = None,
 
 def solve_ocp(problem: OcpProblem, intervals: int | None = None, print_level: int | None = None,
               log: str | Path | None = None, checks: bool = True,
-              guess: Guess | None = None) -> OcpSolution:
+              guess: Guess | None = None, parallel: bool = False) -> OcpSolution:
     """Transcribe and solve one problem, then the checks that decide its status.
 
     With ``checks`` (and the switches of ``ocp.solver``) a solution Ipopt
     accepted is replayed (``replay_mismatch``), perturbed (``fragile``) and
     solved on twice the intervals (``mesh_unconverged``); ``check_failure``
     is then the one-line reason.  Without ``checks`` the status is Ipopt's.
+
+    ``parallel``: build the mesh check's NLP in a forked process while this one solves
+    (:class:`~.fine_mesh.FineMeshInAdvance`; the same numbers, sooner on two cores).
     """
     guess = initial_guess(problem) if guess is None else guess
-    sol = _solve_once(problem, guess, intervals, print_level=print_level, log=log)
-    if not sol.ipopt_converged:
-        sol.diagnosis = diagnose_infeasibility(problem, intervals, guess)
+    ahead = None
+    if parallel and checks and problem.ocp.solver.mesh_check and can_fork():
+        ahead = FineMeshInAdvance(problem, guess, fine_intervals(problem, intervals))
+    try:
+        sol = _solve_once(problem, guess, intervals, print_level=print_level, log=log)
+        if not sol.ipopt_converged:
+            sol.diagnosis = diagnose_infeasibility(problem, intervals, guess)
+            return sol
+        if checks:
+            run_checks(sol, ahead)
         return sol
-    if checks:
-        run_checks(sol)
-    return sol
+    finally:
+        if ahead is not None:
+            ahead.close()
 
 
-def run_checks(sol: OcpSolution) -> None:
-    """Replay, robustness and mesh check; the first that fails sets the status."""
+def run_checks(sol: OcpSolution, ahead: FineMeshInAdvance | None = None) -> None:
+    """Replay, robustness and mesh check; the first that fails sets the status.
+
+    ``ahead``: the fine NLP being built elsewhere (:func:`solve_ocp` with ``parallel``)."""
     opts = sol.problem.ocp.solver
     t0 = time.perf_counter()
     rp = Replayer(sol)
@@ -77,7 +90,7 @@ def run_checks(sol: OcpSolution) -> None:
     if opts.replay:
         sol.replay["time_s"] = t1 - t0
     if opts.mesh_check:
-        sol.mesh = mesh_check(sol)
+        sol.mesh = mesh_check(sol, ahead)
         if not sol.mesh["ok"]:
             failures.append((MESH_UNCONVERGED, sol.mesh["reason"]))
     if failures:
@@ -98,12 +111,17 @@ def control_integral_unit(problem: OcpProblem, kind: str) -> str:
     return {"N": "N·s", "s^-2": "s^-1"}.get(unit, f"{unit}·s")
 
 
-def mesh_check(sol: OcpSolution) -> dict[str, Any]:
-    """Solve again on twice the intervals (warm-started); objective and controls compared."""
+def mesh_check(sol: OcpSolution, ahead: FineMeshInAdvance | None = None) -> dict[str, Any]:
+    """Solve again on twice the intervals (warm-started); objective and controls compared.
+
+    ``ahead``: the fine NLP built in advance elsewhere; where it gives no result, the fine
+    NLP is built here (the same numbers either way)."""
     tr = sol.transcription
     tol = sol.problem.ocp.solver.tolerances
     n_eng = sum(m.n for m in tr.meshes if m.name != "pre")
-    fine = _solve_once(sol.problem, sol.as_guess(), n_eng, factor=2)
+    fine = ahead.result(sol.as_guess()) if ahead is not None and ahead.n_eng == n_eng else None
+    if fine is None:
+        fine = solve_fine(sol.problem, sol.as_guess(), n_eng)
     denom = max(abs(sol.objective_J), 1e-12)
     rel = float((fine.objective_J - sol.objective_J) / denom)
     controls = mesh_control_change(sol, fine)
@@ -126,13 +144,13 @@ def mesh_check(sol: OcpSolution) -> dict[str, Any]:
     return {
         "ok": reason is None,
         "reason": reason,
-        "intervals": int(sum(m.n for m in fine.transcription.meshes if m.name != "pre")),
+        "intervals": fine.intervals_count,
         "status": fine.status,
         "iterations": fine.iterations,
         "objective_J": fine.objective_J,
         "relative_change": rel,
         "controls": controls,
-        "L_end_m": fine.end_state()["L"],
+        "L_end_m": fine.L_end_m,
         "free_parameters": fine.free_parameters,
     }
 
@@ -164,9 +182,10 @@ def write_solution(sol: OcpSolution, folder: Path, figures: bool = True) -> None
 def solve_to_folder(problem: OcpProblem, out: Path, intervals: int | None = None,
                     print_level: int | None = None, log: Path | None = None,
                     figures: bool = True, checks: bool = True,
-                    overwrite: bool = False) -> OcpSolution:
-    """Solve, check and write the output folder atomically (whatever the status)."""
-    sol = solve_ocp(problem, intervals, print_level, log, checks)
+                    overwrite: bool = False, parallel: bool = False) -> OcpSolution:
+    """Solve, check and write the output folder atomically (whatever the status);
+    ``parallel`` as :func:`solve_ocp`."""
+    sol = solve_ocp(problem, intervals, print_level, log, checks, parallel=parallel)
     with atomic_directory(out, overwrite, kind="solve") as tmp:
         write_solution(sol, tmp, figures)
     return sol
