@@ -2,9 +2,9 @@
 
 Everything the report states is read from the folder (``summary.json``,
 ``fits.csv``, ``residuals.csv``) or computed here: the profile of the fit
-over fixed values of ``mouth.time_scale`` (τ held at each value, taken out of
-the free parameters when the file frees it, the others fitted again), on every
-``profile_every``-th lunge.
+over fixed values of ``mouth.time_scale`` (τ held at each value — its box shrunk
+to the value where the file frees it — and the other parameters fitted again), on
+every ``profile_every``-th lunge.
 """
 
 from __future__ import annotations
@@ -207,7 +207,7 @@ def write_report(folder: str | Path, time_scales: Sequence[float] = (),
 def _profile_medians(summary: dict[str, Any], fits: list[dict[str, str]],
                      profile: list[dict[str, Any]]) -> dict[str, float] | None:
     """The free fit's median τ and median RMS on the profile's lunges (None: τ fixed)."""
-    if "mouth.time_scale" not in summary["free_parameters"]:
+    if TIME_SCALE_PATH not in summary["free_parameters"]:
         return None
     ids = {r["lunge"] for r in profile[0].get("ids", [])}
     ok = [r for r in fits if r["lunge"] in ids and r["status"] == "converged"]
