@@ -103,9 +103,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
     problems = reference_problems(args.problems)
     check_workers(args.workers)
     from ..inputs.output import check_output  # deferred: core.lazy
+
+    check_output(args.out, [problems], args.overwrite)  # before the report's imports
     from .ocp_report import write_report
 
-    check_output(args.out, [problems], args.overwrite)
     ok = write_report(problems, Path(args.out), progress=not args.quiet,
                       overwrite=args.overwrite, executor=args.executor, workers=args.workers)
     print(f"-> {Path(args.out) / 'REPORT.md'}")
