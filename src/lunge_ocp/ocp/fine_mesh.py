@@ -11,8 +11,8 @@ solves the first NLP, then hands it the optimum as the start and receives a
 holds the GIL while it builds, so a thread would not overlap the two.
 
 The result is the serial check's (a test compares them); the process is a means to the
-same numbers.  Where no process can be forked (no ``fork``, one core, a daemonic
-process) or the child fails, the check builds the fine NLP itself, as before.
+same numbers.  Where no process can be forked (:func:`can_fork`: not Linux, one core, a
+daemonic process) or the child fails, the check builds the fine NLP itself, as before.
 """
 
 from __future__ import annotations
@@ -76,9 +76,12 @@ def solve_fine(problem: Any, guess: Guess, n_eng: int) -> FineMesh:
 
 
 def can_fork() -> bool:
-    """Whether a fine NLP may be built in a forked process here."""
-    return ("fork" in multiprocessing.get_all_start_methods() and (os.cpu_count() or 1) > 1
-            and not multiprocessing.current_process().daemon)
+    """Whether a fine NLP may be built in a forked process here: Linux (where forking a
+    process that has loaded CasADi is safe; macOS's system libraries are not fork-safe),
+    two cores or more, and not a daemonic worker (which may not have children)."""
+    return (sys.platform.startswith("linux")
+            and "fork" in multiprocessing.get_all_start_methods()
+            and (os.cpu_count() or 1) > 1 and not multiprocessing.current_process().daemon)
 
 
 def _child(conn: Any, problem: Any, guess: Guess, n_eng: int) -> None:
