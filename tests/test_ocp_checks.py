@@ -451,7 +451,7 @@ def test_the_mesh_check_built_ahead_gives_the_serial_numbers(monkeypatch):
     from lunge_ocp.ocp import fine_mesh
 
     if not fine_mesh.can_fork():
-        pytest.skip("no fork or one core")
+        pytest.skip("cannot fork here (not Linux, or one core)")
     problem = load_ocp_problem(OCP / "min_energy_shove.yaml")
     serial = _mesh_numbers(solve_ocp(problem).mesh)
     assert _mesh_numbers(solve_ocp(problem, parallel=True).mesh) == serial
