@@ -114,3 +114,18 @@ def test_the_time_scale_sentence_follows_the_profile(folder: Path, monkeypatch):
     png = folder / "time_scale_profile.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "time_scale_profile.png" in (folder / ".lunge-ocp-output").read_text(encoding="utf-8")
+
+
+def test_the_tag_s_own_scatter_is_computed_where_the_rms_is_stated(folder: Path):
+    """The fit-statistics line sets the RMS beside the tag speed's own scatter about its
+    1-s running mean, computed from residuals.csv (it typed "about 0.012 m/s" while the
+    computed figure, stated further down, is 0.019 m/s)."""
+    from lunge_ocp.commands.fit_report import _record_scatter
+
+    rows = [r for r in _rows(folder / "residuals.csv")
+            if (r["model"], r["scheme"]) == ("blfm", "in_sample")]
+    scatter = _record_scatter(rows)
+    text = write_report(folder).read_text(encoding="utf-8")
+    line = next(x for x in text.splitlines() if x.startswith("- RMS residual over"))
+    assert f"the tag speed's own scatter of a median {scatter:.3f} m/s" in line
+    assert "0.012" not in line

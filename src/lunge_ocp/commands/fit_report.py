@@ -446,14 +446,15 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
         f"- RMS residual over the fitted window: median **{_q(rms)} m/s** (quartiles "
         f"{_q(rms, 'p25')}–{_q(rms, 'p75')}, 90th percentile {_q(rms, 'p90')}); "
         f"{sum(_f(r['rms_m_s']) <= 0.1 for r in ok)} lunges below 0.10 m/s, "
-        f"{sum(_f(r['rms_m_s']) > 0.2 for r in ok)} above 0.20 m/s. The tag speed "
-        "scatters by about 0.012 m/s about its own 1-s running mean: the residual measures "
-        "the model.",
+        f"{sum(_f(r['rms_m_s']) > 0.2 for r in ok)} above 0.20 m/s, against the tag "
+        f"speed's own scatter of a median {_record_scatter(residuals):.3f} m/s (RMS) about "
+        "its 1-s running mean (below).",
         f"- Replay: largest |ΔL(t_close)| {max(abs(_f(r['replay_dL_m'])) for r in ok):.4f} m, "
         f"largest |ΔVc|/Vc {max(_f(r['replay_dVc_rel']) for r in ok):.2%}." if ok else "",
         f"- Time: {s['timing']['wall_s']:.1f} s for {n} lunges on {s['timing']['workers']} "
-        f"{s['timing']['executor']} workers (median {s['timing']['median_fit_s']:.2f} s of "
-        "a worker's time a lunge: every start of every scheme, the covariance)"
+        f"{s['timing']['executor']} workers (the problem's model: median "
+        f"{s['timing']['median_fit_s']:.2f} s of a worker's time a lunge, every start of "
+        "every scheme and the covariance; the variants and the baselines come on top)"
         + (f"; load average {s['timing']['load_average_1min']:.1f} on the machine at the end"
            if s["timing"].get("load_average_1min") is not None else "") + ".",
         "",
