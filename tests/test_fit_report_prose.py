@@ -22,7 +22,8 @@ from lunge_ocp.commands.fit_report import (
     write_report,
 )
 
-TAGS = Path(__file__).resolve().parents[1] / "results" / "tags"
+ROOT = Path(__file__).resolve().parents[1]
+TAGS = ROOT / "results" / "tags"
 
 
 @pytest.fixture()
@@ -129,3 +130,23 @@ def test_the_tag_s_own_scatter_is_computed_where_the_rms_is_stated(folder: Path)
     line = next(x for x in text.splitlines() if x.startswith("- RMS residual over"))
     assert f"the tag speed's own scatter of a median {scatter:.3f} m/s" in line
     assert "0.012" not in line
+
+
+def test_the_paper_s_run_is_read_from_its_problem_file(folder: Path, tmp_path: Path,
+                                                      monkeypatch):
+    """The comparison with the paper's run 1040 reads its inputs and its reported work from
+    the shipped problem file (they were typed in the code): a file with another opening
+    gain and another reported work gives another sentence."""
+    from lunge_ocp.commands import fit_report
+
+    run = ROOT / "problems" / "potvin2009" / "run1040.yaml"
+    text = run.read_text(encoding="utf-8")
+    other = tmp_path / "run1040_other.yaml"
+    other.write_text(text.replace("opening_gain: 0.34", "opening_gain: 0.5").replace(
+        "value: 211500", "value: 250000").replace("extends: base.yaml",
+                                                  f"extends: {run.parent / 'base.yaml'}"),
+                     encoding="utf-8")
+    monkeypatch.setattr(fit_report, "PAPER_RUN", str(other))
+    report = write_report(folder).read_text(encoding="utf-8")
+    assert "run 1040's shove gains 0.5 / 0.085 s⁻²" in report
+    assert "(50 t, 3 m/s, 250 kJ)" in report

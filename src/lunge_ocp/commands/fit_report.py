@@ -25,6 +25,7 @@ from ..fit.run import fit_records
 from ..fit.start_scan import TIME_SCALE_PATH
 from ..inputs.input_files import open_input, read_input_text
 from ..inputs.output import MARKER, is_package_folder, write_into_package_folder
+from ..inputs.problem import load_problem
 
 __all__ = ["FitFolder", "read_fit_folder", "write_report", "time_scale_profile", "render"]
 
@@ -34,8 +35,34 @@ GOLDBOGEN_2011 = {"volume_m3": 80.0, "work_J": 945e3,
                             "different model: engulfment volume ≈ 80 m³, mechanical work "
                             "≈ 945 kJ per lunge)"}
 #: The paper's run 1040 (fin whale, 50 t, 3 m/s): its shove gains and drag coefficients.
-PAPER_1040 = {"wall_force.opening_gain": 0.34, "wall_force.closing_gain": 0.085, "drag.CD2": 0.9,
-              "drag.CD34": 0.6, "work_drag_total_J": 211500.0, "Mc_kg": 50000.0}
+#: The paper's run the report compares the fits with: its inputs and its reported work are
+#: read from the shipped problem file (:func:`paper_run`), not typed here.
+PAPER_RUN = "potvin2009/run1040"
+
+
+def paper_run(name: str | None = None) -> dict[str, Any]:
+    """The paper's run: its inputs (problem-file paths → values, the whale's mass, the
+    initial speed) and the work it reports (``paper.reports``: ``work_drag_total_J``).
+
+    Parameters
+    ----------
+    name : a problem file or a named set (default :data:`PAPER_RUN`)
+
+    Returns
+    -------
+    ``{path: value}`` for every numeric input, plus ``work_drag_total_J`` when reported.
+    """
+    problem = load_problem(PAPER_RUN if name is None else name)
+    resolved = problem.resolved()
+    out: dict[str, Any] = {}
+    for section in ("wall_force", "drag", "whale", "initial"):
+        for key, value in (resolved.get(section) or {}).items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                out[f"{section}.{key}"] = float(value)
+    for rep in (resolved.get("paper") or {}).get("reports", []):
+        if rep.get("quantity") == "work_drag_total_J" and "value" in rep:
+            out["work_drag_total_J"] = float(rep["value"])
+    return out
 
 
 #: How the report looks for the end-of-opening signature in the residuals: samples within
@@ -648,10 +675,11 @@ def _parameter_table(s: dict[str, Any], free: list[str]) -> list[str]:
         f"{d}: median (n)" for d in deps) + " | paper's run 1040 |"
     head = head.replace(" | paper's run 1040 |", " | at a bound | paper's run 1040 |")
     lines = [head, "|" + "---|" * (5 + len(deps))]
+    paper = paper_run()
     for p in free:
         st = s["parameters"][p]
         by = st["by_deployment"]
-        ref = PAPER_1040.get(p)
+        ref = paper.get(p)
         lines.append(
             f"| `{p}` | {_q(st)} ({_q(st, 'p25')}–{_q(st, 'p75')}) | {_fmt(st['median_se'], '.2g')}"
             " | " + " | ".join(f"{_q(by[d])} ({by[d]['n']})" for d in deps)
@@ -758,7 +786,8 @@ def _comparison(s: dict[str, Any], ok: list[dict[str, str]], rho: float) -> list
     drag = wk["work_drag_total_J"].get("median", float("nan"))
     cap = s["capacity_fraction"].get("median", float("nan"))
     vopen = np.median([_f(r["Vc_open_m_s"]) for r in ok]) if ok else float("nan")
-    paper_specific = PAPER_1040["work_drag_total_J"] / PAPER_1040["Mc_kg"]
+    ref = paper_run()
+    paper_specific = ref["work_drag_total_J"] / ref["whale.mass_kg"]
     w = s["template"]["whale"]
     more = drag / mass > paper_specific
     return [
@@ -778,13 +807,16 @@ def _comparison(s: dict[str, Any], ok: list[dict[str, str]], rho: float) -> list
         "volume (work scales with the mass accelerated).",
         f"- **Mass-specific**: {drag / mass:.2f} J/kg of whale (median opening speed "
         f"{vopen:.2f} m/s) against {paper_specific:.2f} J/kg for the paper's fin whale in "
-        "run 1040 (50 t, 3 m/s, 211.5 kJ): "
+        f"run 1040 ({ref['whale.mass_kg'] / 1000:g} t, {ref['initial.speed_m_s']:g} m/s, "
+        f"{ref['work_drag_total_J'] / 1000:g} kJ): "
         + ("the fitted whale pays more per kg, the direction Potvin et al. (2012, PLoS ONE "
            "7:e44854) report for larger rorquals." if more else
            "the fitted whale pays less per kg."),
-        "- **Drag coefficients and gains**: the paper's CD2 = 0.9 against a fitted median of "
-        f"{_median(s, 'drag.CD2')}; run 1040's shove gains 0.34 / 0.085 s⁻² (half circle, "
-        f"opening / closing) against fitted medians {_median(s, 'wall_force.opening_gain')} / "
+        f"- **Drag coefficients and gains**: the paper's CD2 = {ref['drag.CD2']:g} against a "
+        f"fitted median of {_median(s, 'drag.CD2')}; run 1040's shove gains "
+        f"{ref['wall_force.opening_gain']:g} / {ref['wall_force.closing_gain']:g} s⁻² (half "
+        f"circle, opening / closing) against fitted medians "
+        f"{_median(s, 'wall_force.opening_gain')} / "
         f"{_median(s, 'wall_force.closing_gain')} s⁻².",
     ]
 
