@@ -104,13 +104,17 @@ def test_the_time_scale_sentence_follows_the_profile(folder: Path, monkeypatch):
             {"time_scale": 0.749, "t_close_s": 4.40, "lunges": 5, "converged": 4,
              "median_rms_m_s": 0.052, "ids": []},
             {"time_scale": 0.9, "t_close_s": 5.28, "lunges": 5, "converged": 5,
-             "median_rms_m_s": 0.087, "ids": []}]
+             "median_rms_m_s": 0.087, "ids": [],
+             "medians": {"wall_force.opening_gain": 0.123, "drag.CD2": 1.75}}]
     monkeypatch.setattr(fit_report, "time_scale_profile", lambda *a, **k: rows)
     text = write_report(folder, time_scales=(0.6, 0.749, 0.9)).read_text(encoding="utf-8")
     assert ("the median RMS runs from 0.041 m/s at τ = 0.6 (closure 3.52 s) to 0.087 m/s "
             "at τ = 0.9 (closure 5.28 s); at the template's τ = 0.749 it is 0.052 m/s; not "
             "every fit converged at τ = 0.749 (4 of 5)") in text
     assert "--time-scales 0.6,0.749,0.9`" in text
+    # The other estimates' medians at each τ, in the file's parameter order.
+    row = next(x for x in text.splitlines() if x.startswith("| 0.9 | 5.28 |"))
+    assert row == "| 0.9 | 5.28 | 5 | 5 | 0.087 | 0.123 | – | 1.75 | – |"
     # ... and the figure beside it, written through the folder's manifest like REPORT.md.
     png = folder / "time_scale_profile.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

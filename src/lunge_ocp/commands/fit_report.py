@@ -174,7 +174,8 @@ def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], ev
 
     Returns
     -------
-    Rows ``{time_scale, t_close_s, lunges, converged, median_rms_m_s}``.
+    Rows ``{time_scale, t_close_s, lunges, converged, median_rms_m_s, medians}``:
+    ``medians`` the median of every other estimate at that τ (how they move with it).
     """
     fits = _read_csv(Path(summary["_folder"]) / "fits.csv")
     ids = [r["lunge"] for r in fits][::every]
@@ -199,6 +200,8 @@ def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], ev
         out.append({"time_scale": float(tau), "t_close_s": run.setup.t_close_s,
                     "lunges": len(ids), "converged": s["status_counts"]["converged"],
                     "median_rms_m_s": s["rms_m_s"].get("median"),
+                    "medians": {path: st.get("median") for path, st in s["parameters"].items()
+                                if path != TIME_SCALE_PATH},
                     "ids": [{"lunge": i} for i in ids]})
     return out
 
@@ -493,27 +496,37 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
     lines += _parameter_table(s, free)
     lines += ["", _identifiability(s, free, profile), ""]
     if profile:
+        # The other estimates' medians beside the RMS: how they move with the held τ.
+        others = [q for q in s["parameters"] if q != TIME_SCALE_PATH]
         lines += ["### Mouth time scale, profiled", "",
                   "Figure: `time_scale_profile.png` (the median RMS against τ, with the free "
-                  "fit's and τ's bounds).", "",
-                  "| mouth.time_scale | t_close (s) | lunges | converged | median RMS (m/s) |",
-                  "|---|---|---|---|---|"]
+                  "fit's and τ's bounds). The other columns are the medians of the other "
+                  "estimates at each τ.", "",
+                  "| mouth.time_scale | t_close (s) | lunges | converged | median RMS (m/s) | "
+                  + " | ".join(f"`{q}`" for q in others) + " |",
+                  "|---|---|---|---|---|" + "---|" * len(others)]
         ids = {r["lunge"] for r in profile[0].get("ids", [])}
-        same = [_f(r["rms_m_s"]) for r in fits if r["lunge"] in ids and r["status"] == "converged"]
+        kept = [r for r in fits if r["lunge"] in ids and r["status"] == "converged"]
+        same = [_f(r["rms_m_s"]) for r in kept]
+        own = " | ".join(_fmt(float(np.nanmedian([_f(r.get(q)) for r in kept])), ".3g")
+                         if kept else "–" for q in others)
         fitted = _profile_medians(s, fits, profile)
         if same and fitted is not None:
             # The fit's own τ differs lunge by lunge: its median, and the median closure.
             tau0 = s["template"]["mouth"]["time_scale"]
             lines.append(f"| fitted per lunge (median {fitted['time_scale']:.3g}) | "
                          f"{s['fit_window']['t_close_s'] * fitted['time_scale'] / tau0:.2f} "
-                         f"| {len(ids)} | {len(same)} | {fitted['median_rms_m_s']:.3f} |")
+                         f"| {len(ids)} | {len(same)} | {fitted['median_rms_m_s']:.3f} | "
+                         f"{own} |")
         elif same:
             lines.append(f"| {s['template']['mouth']['time_scale']:.3g} (this fit) | "
                          f"{s['fit_window']['t_close_s']:.2f} | {len(ids)} | {len(same)} | "
-                         f"{float(np.median(same)):.3f} |")
+                         f"{float(np.median(same)):.3f} | {own} |")
         for p in profile:
+            med = p.get("medians", {})
             lines.append(f"| {p['time_scale']:g} | {p['t_close_s']:.2f} | {p['lunges']} | "
-                         f"{p['converged']} | {_fmt(p['median_rms_m_s'], '.3f')} |")
+                         f"{p['converged']} | {_fmt(p['median_rms_m_s'], '.3f')} | "
+                         + " | ".join(_fmt(med.get(q), ".3g") for q in others) + " |")
         lines.append("")
     lines += ["## Against the paper's fin whale and the blue-whale energy budget", ""]
     lines += _comparison(s, ok, rho)
