@@ -508,8 +508,8 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
         ids = {r["lunge"] for r in profile[0].get("ids", [])}
         kept = [r for r in fits if r["lunge"] in ids and r["status"] == "converged"]
         same = [_f(r["rms_m_s"]) for r in kept]
-        own = " | ".join(_fmt(float(np.nanmedian([_f(r.get(q)) for r in kept])), ".3g")
-                         if kept else "–" for q in others)
+        own = " | ".join(_fmt(_finite_median([_f(r.get(q)) for r in kept]), ".3g")
+                         for q in others)
         fitted = _profile_medians(s, fits, profile)
         if same and fitted is not None:
             # The fit's own τ differs lunge by lunge: its median, and the median closure.
@@ -535,6 +535,13 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
 
 def _fmt(v: Any, fmt: str) -> str:
     return "–" if v is None else format(v, fmt)
+
+
+def _finite_median(values: list[float]) -> float | None:
+    """The median of the finite values, None when there is none."""
+    a = np.asarray(values, float)
+    a = a[np.isfinite(a)]
+    return float(np.median(a)) if a.size else None
 
 
 def _t_max_fraction(t: dict[str, Any]) -> float:
