@@ -29,7 +29,7 @@ from .collocation import build_meshes
 from .guess import Guess
 from .session import OcpSession
 
-__all__ = ["FineMesh", "FineMeshInAdvance", "can_fork", "fine_intervals", "solve_fine"]
+__all__ = ["FineMesh", "FineMeshInAdvance", "can_fork", "fine_intervals"]
 
 
 @dataclass
@@ -68,11 +68,6 @@ class FineMesh:
 def fine_intervals(problem: Any, intervals: int | None) -> int:
     """The engulfment intervals of the first solve's mesh (the fine mesh has twice these)."""
     return int(sum(m.n for m in build_meshes(problem, intervals) if m.name != "pre"))
-
-
-def solve_fine(problem: Any, guess: Guess, n_eng: int) -> FineMesh:
-    """Build and solve the fine NLP here (the serial check), started from ``guess``."""
-    return FineMesh.of(OcpSession(problem, guess, n_eng, factor=2).solve())
 
 
 def can_fork() -> bool:

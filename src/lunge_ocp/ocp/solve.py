@@ -19,7 +19,7 @@ from typing import Any
 from ..inputs.output import atomic_directory, write_csv, write_json
 from ..physics.forces import WALL_FORCE_LAWS
 from .declaration import OcpProblem, wall_law_of
-from .fine_mesh import FineMeshInAdvance, can_fork, fine_intervals, solve_fine
+from .fine_mesh import FineMesh, FineMeshInAdvance, can_fork, fine_intervals
 from .guess import Guess, initial_guess
 from .names import FRAGILE, MESH_UNCONVERGED, REPLAY_MISMATCH, SOLUTION_COLUMNS
 from .replay import Replayer, mesh_control_change, replay, robustness
@@ -121,7 +121,7 @@ def mesh_check(sol: OcpSolution, ahead: FineMeshInAdvance | None = None) -> dict
     n_eng = sum(m.n for m in tr.meshes if m.name != "pre")
     fine = ahead.result(sol.as_guess()) if ahead is not None and ahead.n_eng == n_eng else None
     if fine is None:
-        fine = solve_fine(sol.problem, sol.as_guess(), n_eng)
+        fine = FineMesh.of(_solve_once(sol.problem, sol.as_guess(), n_eng, factor=2))
     denom = max(abs(sol.objective_J), 1e-12)
     rel = float((fine.objective_J - sol.objective_J) / denom)
     controls = mesh_control_change(sol, fine)
