@@ -162,7 +162,8 @@ HELD_REL = 1e-9
 
 
 def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], every: int,
-                       executor: str = "processes") -> list[dict[str, Any]]:
+                       executor: str = "processes", template: Any = None
+                       ) -> list[dict[str, Any]]:
     """Fit every ``every``-th lunge again at each fixed ``mouth.time_scale``.
 
     Parameters
@@ -171,6 +172,7 @@ def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], ev
     time_scales : the τ values
     every : take every n-th lunge of the file
     executor : as ``fit-records``
+    template : the fit's template problem (default: loaded from the summary's file)
 
     Returns
     -------
@@ -182,8 +184,7 @@ def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], ev
     # τ is held at each value.  Where the file frees it, its box shrinks to the value (a
     # template value alone would only move the fit's start, and every row would be the
     # free fit again); the entry stays, so that the file's `sources:` still name it.
-    problem, _config, _setups = load_template(summary["problem_file"],
-                                              summary.get("overrides", []))
+    problem = _template(summary) if template is None else template
     slot = next((i for i, fp in enumerate(problem.ocp.free_parameters)
                  if fp.path == TIME_SCALE_PATH), None)
     out = []
@@ -217,11 +218,12 @@ def write_report(folder: str | Path, time_scales: Sequence[float] = (),
                  if (r.get("model", "blfm"), r.get("scheme", "in_sample")) == ("blfm", "in_sample")]
     predictions = _read_csv(folder / "predictions.csv", PREDICTIONS_COLUMNS) \
         if (folder / "predictions.csv").is_file() else []
-    profile = time_scale_profile(summary, time_scales, profile_every, executor) \
+    template = _template(summary) if time_scales else None  # the profile's and its figure's
+    profile = time_scale_profile(summary, time_scales, profile_every, executor, template) \
         if time_scales else []
     try:
         text = render(summary, data.fits, residuals, profile, predictions) + optimal_section(folder)
-        figure = _profile_figure(summary, data.fits, profile) if profile else None
+        figure = _profile_figure(summary, data.fits, profile, template) if profile else None
     except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
         # A hand-edited folder can hold any value under a known key.
         raise ProblemError(str(folder / "summary.json"), None, _NO_VALUE,
@@ -247,15 +249,20 @@ def _profile_medians(summary: dict[str, Any], fits: list[dict[str, str]],
             "median_rms_m_s": float(np.median([_f(r["rms_m_s"]) for r in ok]))}
 
 
+def _template(summary: dict[str, Any]) -> Any:
+    """The fit's template problem, from the summary's problem file and overrides."""
+    problem, _config, _setups = load_template(summary["problem_file"],
+                                              summary.get("overrides", []))
+    return problem
+
+
 def _profile_figure(summary: dict[str, Any], fits: list[dict[str, str]],
-                    profile: list[dict[str, Any]]) -> bytes:
+                    profile: list[dict[str, Any]], template: Any) -> bytes:
     """``time_scale_profile.png``: the profile's median RMS against τ, the free fit's."""
     from ..fit.fit_figures import time_scale_profile_png  # deferred: core.lazy
 
-    problem, _config, _setups = load_template(summary["problem_file"],
-                                              summary.get("overrides", []))
     return time_scale_profile_png(profile, summary, _profile_medians(summary, fits, profile),
-                                  problem)
+                                  template)
 
 
 def _q(stats: dict[str, Any], key: str = "median", fmt: str = ".3g") -> str:
@@ -493,7 +500,8 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
     ]
     lines += _residual_section(residuals, ok, s, _t_max_fraction(t))
     lines += ["", "## Fitted parameters across lunges and whales", ""]
-    lines += _parameter_table(s, free)
+    paper = paper_run()  # read once: the parameter table and the comparison quote it
+    lines += _parameter_table(s, free, paper)
     lines += ["", _identifiability(s, free, profile), ""]
     if profile:
         # The other estimates' medians beside the RMS: how they move with the held τ.
@@ -529,7 +537,7 @@ def render(s: dict[str, Any], fits: list[dict[str, str]], residuals: list[dict[s
                          + " | ".join(_fmt(med.get(q), ".3g") for q in others) + " |")
         lines.append("")
     lines += ["## Against the paper's fin whale and the blue-whale energy budget", ""]
-    lines += _comparison(s, ok, rho)
+    lines += _comparison(s, ok, rho, paper)
     return "\n".join(x for x in lines if x is not None) + "\n"
 
 
@@ -689,13 +697,13 @@ def _drop_times(residuals: list[dict[str, str]], drop: float = DROP_M_S) -> dict
     return out
 
 
-def _parameter_table(s: dict[str, Any], free: list[str]) -> list[str]:
+def _parameter_table(s: dict[str, Any], free: list[str], paper: dict[str, Any]
+                     ) -> list[str]:
     deps = list(s["parameters"][free[0]]["by_deployment"]) if free else []
     head = "| parameter | all lunges: median (IQR) | median SE | " + " | ".join(
         f"{d}: median (n)" for d in deps) + " | paper's run 1040 |"
     head = head.replace(" | paper's run 1040 |", " | at a bound | paper's run 1040 |")
     lines = [head, "|" + "---|" * (5 + len(deps))]
-    paper = paper_run()
     for p in free:
         st = s["parameters"][p]
         by = st["by_deployment"]
@@ -798,7 +806,8 @@ def _bound_note(s: dict[str, Any], free: list[str]) -> str:
                    "a singular curvature)." if n_se else ".")
 
 
-def _comparison(s: dict[str, Any], ok: list[dict[str, str]], rho: float) -> list[str]:
+def _comparison(s: dict[str, Any], ok: list[dict[str, str]], rho: float,
+                ref: dict[str, Any]) -> list[str]:
     mw = s["Mw_end_kg"]
     wk = s["work_J"]
     mass = s["template"]["whale"]["mass_kg"]
@@ -806,7 +815,6 @@ def _comparison(s: dict[str, Any], ok: list[dict[str, str]], rho: float) -> list
     drag = wk["work_drag_total_J"].get("median", float("nan"))
     cap = s["capacity_fraction"].get("median", float("nan"))
     vopen = np.median([_f(r["Vc_open_m_s"]) for r in ok]) if ok else float("nan")
-    ref = paper_run()
     paper_specific = ref["work_drag_total_J"] / ref["whale.mass_kg"]
     w = s["template"]["whale"]
     more = drag / mass > paper_specific
