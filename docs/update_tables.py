@@ -22,6 +22,7 @@ from pathlib import Path
 import yaml
 
 from lunge_ocp.commands.cli import build_parser, schema_models
+from lunge_ocp.core.limits import MAX_SWEEP_RUNS, caps_markdown, collocation_points
 from lunge_ocp.inputs.schema import parameter_paths_markdown, schema_markdown
 from lunge_ocp.inputs.species import length_table_markdown
 from lunge_ocp.ocp.terms import registry_markdown
@@ -288,6 +289,25 @@ def batch_rate() -> str:
         "\n\n(`results/bench.json`; all its figures on the [benchmarks](../benchmarks.md) page.)"
 
 
+def caps_table() -> str:
+    """The caps on work (``lunge_ocp.core.limits.CAPS``), with figures computed here: the
+    collocation points of the shipped optimal-control problems and the time of a sweep at
+    the run cap at the committed benchmark's batch rate."""
+    from lunge_ocp.ocp.declaration import load_ocp_problem
+
+    points = {path.stem: collocation_points(load_ocp_problem(path).ocp.transcription)
+              for path in sorted((ROOT / "problems" / "ocp").glob("*.yaml"))}
+    notes = {"MAX_COLLOCATION_POINTS": f"the shipped `problems/ocp` use "
+                                       f"{min(points.values()):,}–{max(points.values()):,}"}
+    rows = json.loads((RESULTS / "bench.json").read_text(encoding="utf-8")).get("batch") or []
+    if rows:
+        best = max(rows, key=lambda r: r["runs_per_s"])
+        notes["MAX_SWEEP_RUNS"] = (f"{MAX_SWEEP_RUNS / best['runs_per_s']:.0f} s of runs at "
+                                   f"the compiled batch's {best['runs_per_s']:,.0f} runs/s "
+                                   "(`results/bench.json`)")
+    return caps_markdown(notes)
+
+
 def _float(value) -> str:
     return f"{value:.3f}" if isinstance(value, int | float) else ""
 
@@ -372,6 +392,7 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
         "schema-sweep": lambda: schema_markdown(schema_models()["sweep"]),
     },
     "docs/reference/cli.md": {"cli": cli_reference},
+    "docs/reference/behaviour.md": {"caps": caps_table},
     "docs/capabilities/simulate.md": {
         "reproduce-headline": reproduce_headline,
         "reproduce-table": reproduce_table,

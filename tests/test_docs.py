@@ -90,6 +90,19 @@ def test_command_reference_lists_every_subcommand_and_option():
                     assert f"`{option}" in reference, (name, option)
 
 
+def test_every_cap_is_in_the_one_list_the_documentation_shows():
+    """A cap constant left out of ``CAPS`` would be enforced but documented nowhere."""
+    from lunge_ocp.core import limits
+
+    constants = {name for name in dir(limits)
+                 if name.startswith("MAX_") and isinstance(getattr(limits, name), int)}
+    assert constants == {cap.name for cap in limits.CAPS}
+    assert all(getattr(limits, cap.name) == cap.value for cap in limits.CAPS)
+    page = (ROOT / "docs" / "reference" / "behaviour.md").read_text(encoding="utf-8")
+    for cap in limits.CAPS:
+        assert f"| {cap.what} | {cap.value:,} {cap.unit} |" in page, cap.name
+
+
 def _project_files():
     for folder in ("src", "problems", "docs", "tests"):
         for path in (ROOT / folder).rglob("*"):

@@ -1,48 +1,31 @@
 """Caps on the work one input can cause, checked before the work starts.
 
 Each cap bounds the time and memory of a command whatever its input; an input
-beyond a cap is bad input (exit 2) with one line naming the cap.  The values
-and their reasons (also in the README's "Command line" section):
-
-=========================  ===========  ==================================================
-cap                        value        why
-=========================  ===========  ==================================================
-``MAX_STEPS``              1,000,000    Euler–Cromer steps of one run. The paper's runs
-                                        take 600 steps (dt = 0.01 s over 5.9 s); the
-                                        first-order scheme converges to 1e-5 relative by
-                                        dt = 1e-5 s (590,000 steps), so a million steps
-                                        is already 100 times finer than any study needs.
-                                        It makes dt ≥ (stage-1 duration + t_close) / 1e6:
-                                        5.9 µs for a 5.9 s lunge.  At the cap ``simulate``
-                                        peaks at 0.30 GB (measured) and takes minutes.
-``MAX_SWEEP_RUNS``         2,000,000    runs of one simulation sweep (~10 s compiled)
-``MAX_SWEEP_CELLS``        20,000,000   runs × (inputs + outputs + 2) cells of
-                                        results.csv, which is read back whole for the
-                                        summary, the indices and the figures (~1 GB)
-``MAX_OCP_SWEEP_RUNS``     10,000       solves of one optimal-control sweep (each
-                                        0.1–10 s)
-``MAX_SAMPLES``            1,000,000    ``sweep.samples`` (a Sobol design has
-                                        N·(D + 2) runs, also under the two caps above)
-``MAX_COLLOCATION_POINTS`` 12,000       intervals × degree summed over the phases of one
-                                        solve; the mesh check solves twice as many.
-                                        The reference problems use 480.
-=========================  ===========  ==================================================
-
-The YAML caps (file size, nesting depth, alias expansion) are in
-:mod:`lunge_ocp.core.yaml_io`.
+beyond a cap is bad input (exit 2) with one line naming the cap.  :data:`CAPS` is the
+one list of them, with their reasons; the documentation's table of caps is generated from
+it (``docs/update_tables.py``), so a cap added here is documented there.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 __all__ = [
+    "CAPS",
+    "Cap",
     "MAX_COLLOCATION_POINTS",
+    "MAX_DEPTH",
+    "MAX_EXTENDS",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
     "MAX_OCP_SWEEP_RUNS",
     "MAX_SAMPLES",
     "MAX_STEPS",
     "MAX_SWEEP_CELLS",
     "MAX_SWEEP_RUNS",
+    "MAX_VALUE_CHARS",
+    "caps_markdown",
 ]
 
 MAX_STEPS = 1_000_000
@@ -51,6 +34,74 @@ MAX_SWEEP_CELLS = 20_000_000
 MAX_OCP_SWEEP_RUNS = 10_000
 MAX_SAMPLES = 1_000_000
 MAX_COLLOCATION_POINTS = 12_000
+# The YAML reader's (:mod:`lunge_ocp.core.yaml_io`) and the problem loader's, here so that
+# every cap is in one list.
+MAX_FILE_BYTES = 2_000_000
+MAX_VALUE_CHARS = 100_000
+MAX_DEPTH = 32
+MAX_NODES = 200_000
+MAX_EXTENDS = 16
+
+
+@dataclass(frozen=True)
+class Cap:
+    """One cap: what it bounds, its value and unit, and why it is where it is."""
+
+    name: str
+    what: str
+    value: int
+    unit: str
+    why: str
+
+
+#: Every cap on the work of one input, in the order the documentation lists them.
+CAPS: tuple[Cap, ...] = (
+    Cap("MAX_STEPS", "steps of one run", MAX_STEPS, "steps",
+        "dt ≥ (stage-1 duration + t_close) / cap: 5.9 µs for the paper's 5.9 s lunge, whose "
+        "runs take 600 steps (dt = 0.01 s). A sweep row beyond it is a failed row, never a "
+        "hang."),
+    Cap("MAX_FILE_BYTES", "problem file size", MAX_FILE_BYTES, "bytes",
+        "a problem file is a few kilobytes; a 50,000-row area table still fits"),
+    Cap("MAX_DEPTH", "nesting depth", MAX_DEPTH, "levels",
+        "far deeper than any path of the schema"),
+    Cap("MAX_NODES", "values after alias expansion", MAX_NODES, "values",
+        "a \"billion laughs\" anchor bomb of a few lines stops here, before it expands"),
+    Cap("MAX_EXTENDS", "files of an `extends` chain", MAX_EXTENDS, "files",
+        "a chain that long is a loop or a mistake"),
+    Cap("MAX_VALUE_CHARS", "one `--set` value", MAX_VALUE_CHARS, "characters", ""),
+    Cap("MAX_SWEEP_RUNS", "runs of a simulation sweep", MAX_SWEEP_RUNS, "runs", ""),
+    Cap("MAX_SWEEP_CELLS", "cells of `results.csv`", MAX_SWEEP_CELLS, "cells",
+        "runs × (inputs + outputs + 2); the file is read back whole for the summary, "
+        "indices and figures"),
+    Cap("MAX_OCP_SWEEP_RUNS", "runs of an optimal-control sweep", MAX_OCP_SWEEP_RUNS, "solves",
+        "each a solve with its checks"),
+    Cap("MAX_SAMPLES", "`sweep.samples`", MAX_SAMPLES, "samples",
+        "a Sobol design has N·(D + 2) runs, also under the two caps above"),
+    Cap("MAX_COLLOCATION_POINTS", "collocation points of one solve", MAX_COLLOCATION_POINTS,
+        "points", "intervals × degree summed over the phases; the mesh check solves twice "
+        "as many"),
+)  # fmt: skip
+
+
+def caps_markdown(notes: dict[str, str] | None = None) -> str:
+    """The table of :data:`CAPS` (Markdown), ``notes`` (cap name → text) appended to a why.
+
+    Parameters
+    ----------
+    notes : dict of str to str, optional
+        Figures computed elsewhere (e.g. from the shipped problems or the benchmarks) that
+        the table adds to a cap's reason.
+
+    Returns
+    -------
+    str
+    """
+    notes = notes or {}
+    rows = ["| cap | value | why |", "|---|---|---|"]
+    for cap in CAPS:
+        why = "; ".join(t for t in (cap.why, notes.get(cap.name, "")) if t)
+        rows.append(f"| {cap.what} | {cap.value:,} {cap.unit} | {why} |")
+    return "\n".join(rows)
 
 
 def steps_needed(span_s: float, dt_s: float) -> int:

@@ -11,22 +11,10 @@ and each ``--set PATH=VALUE`` value — goes through :func:`parse_yaml_bytes` or
 * **Duplicate keys** are an error naming the key and its line (YAML says a
   mapping's keys are unique; silently keeping the last one hides typos).
 * **Bounded work**, each cap checked on the event stream *before* any object
-  is built, so a hostile file fails in milliseconds and a few megabytes:
-
-  ============================  ============  =====================================
-  cap                           value         why
-  ============================  ============  =====================================
-  :data:`MAX_FILE_BYTES`        2,000,000     a problem file is ~1 KB; an area table
-                                              of 50,000 rows still fits
-  :data:`MAX_VALUE_CHARS`       100,000       one ``--set`` value
-  :data:`MAX_DEPTH`             32            the deepest schema path is 5 levels
-  :data:`MAX_NODES`             200,000       values after alias expansion (a
-                                              "billion laughs" anchor bomb expands
-                                              exponentially; it stops here)
-  ============================  ============  =====================================
-
-An ``extends`` chain has its own cap, :data:`lunge_ocp.inputs.problem.MAX_EXTENDS`
-(16 files), checked as the chain is read.
+  is built, so a hostile file fails before it costs time or memory: the file's size,
+  one ``--set`` value's length, the nesting depth and the values after alias expansion
+  (:data:`MAX_FILE_BYTES`, :data:`MAX_VALUE_CHARS`, :data:`MAX_DEPTH`, :data:`MAX_NODES`,
+  listed with every other cap and its reason in :data:`lunge_ocp.core.limits.CAPS`).
 """
 
 from __future__ import annotations
@@ -43,6 +31,8 @@ from ruamel.yaml.events import (
     ScalarEvent,
 )
 
+from .limits import MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES, MAX_VALUE_CHARS
+
 __all__ = [
     "MAX_DEPTH",
     "MAX_FILE_BYTES",
@@ -53,10 +43,6 @@ __all__ = [
     "parse_yaml_bytes",
 ]
 
-MAX_FILE_BYTES = 2_000_000
-MAX_VALUE_CHARS = 100_000
-MAX_DEPTH = 32
-MAX_NODES = 200_000
 
 
 class YamlInputError(ValueError):

@@ -3,7 +3,7 @@
 A problem file states one run.  ``extends: base.yaml`` (a path relative to
 the file) or ``extends: potvin2009`` (a named set, :mod:`.parameter_sets`)
 inherits everything from another file: mappings merge key by key, anything
-else (numbers, lists) is replaced.  A chain is at most :data:`MAX_EXTENDS`
+else (numbers, lists) is replaced.  A chain is at most :data:`~lunge_ocp.core.limits.MAX_EXTENDS`
 (16) files long.  Every field has its unit in its name and a
 range (the sections are :mod:`.schema`'s, re-exported here with their reference
 tables); the schema holds no whale: every number that describes a whale or a
@@ -31,7 +31,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from ..core.errors import _NO_VALUE, ProblemError, _short  # noqa: F401 (re-exported)
-from ..core.limits import step_cap_message
+from ..core.limits import MAX_EXTENDS, step_cap_message
 from ..core.nested_mappings import get_by_path, merge_mappings, set_by_path
 from ..core.parameter_sets import ALIASES, resolve_reference
 from ..core.yaml_io import (
@@ -92,7 +92,6 @@ __all__ = [
 
 #: The longest ``extends`` chain read (a file, its parent, ...): the shipped chains are two
 #: files long; the cap bounds the work a hostile chain can cause.
-MAX_EXTENDS = 16
 
 
 def _read_yaml(path: Path, shown: str) -> dict[str, Any]:
