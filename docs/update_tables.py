@@ -187,6 +187,49 @@ def ocp_table() -> str:
     return "\n".join(out)
 
 
+def _kj(joules: float) -> str:
+    return f"{joules / 1000:.1f} kJ"
+
+
+def ocp_findings() -> str:
+    """What the optima do, from the committed ``results/ocp/report.json`` (its ``values`` are
+    the numbers ``REPORT.md`` names)."""
+    report = json.loads((RESULTS / "ocp" / "report.json").read_text(encoding="utf-8"))
+    v, problems, variants = report["values"], report["problems"], report["variants"]
+    study = report["force_mesh_study"]
+    graded = [r for r in study if "equal" not in r["name"]]
+    equal = [r for r in study if "equal" in r["name"]]
+    thrust = "no thrust" if v["sh_thrust"] == 0 else f"thrust work {_kj(v['sh_thrust'])}"
+    out = [
+        f"- **Shove gain** (`min_energy_shove`, {problems['min_energy_shove']['status']}): "
+        f"bang–bang, κ at its {v['kappa_max']:.2f} s⁻² bound from {v['kappa_on']:.2f} s to "
+        f"{v['kappa_off']:.2f} s, {thrust}: {_kj(v['sh_J'])} of thrust + engulfment work "
+        f"against run 1040's {_kj(v['r40_J'])}; with the re-acceleration work charged, "
+        f"{_kj(v['sh_total'])} against {_kj(v['r40_total'])}.",
+        f"- **Free force** (`min_energy_force`): {_kj(v['fo_J'])} with the file's buffer "
+        f"({problems['min_energy_force']['status']}), {_kj(variants['force_no_buffer']['J'])} "
+        f"without one ({variants['force_no_buffer']['status']}). Its first act is a pulse of "
+        f"force on the buffer, {v['fo_pulse_peak_kN']:.1f} kN at {v['fo_pulse_peak_t']:.3f} s, "
+        f"over (its first minimum) at {v['fo_pulse_end']:.3f} s.",
+        "- **Its mesh study** (each mesh against twice its intervals): "
+        + "; ".join(f"{r['name']}: {r['status']}, doubling moves J by {100 * abs(r['mesh']):.2f} %"
+                    for r in graded[:1] + equal)
+        + f"; the {len(graded)} graded meshes (60, 120, 240 intervals, with and without the "
+        "buffer): " + ", ".join(sorted({r["status"] for r in graded})) + ".",
+        f"- **The plug** (`exploit_plug`): J = {_kj(v['plug_J'])}, "
+        f"{problems['exploit_plug']['status']}.",
+    ]
+    minke = next((r for r in report["species"] if r["species"] == "minke"), None)
+    if minke is not None:
+        out.append(
+            f"- **An 8.5 m minke** (`--set whale.species=minke --set whale.length_m=8.5`), mouth "
+            f"closing at {minke['t_close']:.2f} s: with the bounds rescaled, κ ≤ "
+            f"{minke['kappa_hi']:.2f} s⁻², {minke['status']}; with the fin whale's bounds as "
+            f"written (`--set ocp.controls.wall.bounds_reference=null`), {minke['written_status']}"
+            + (f" ({minke['written_why']})" if minke.get("written_why") else "") + ".")
+    return "\n".join(out)
+
+
 def tags_headline() -> str:
     """What the committed fit of the 112 tag lunges found (results/tags/summary.json)."""
     s = json.loads((RESULTS / "tags" / "summary.json").read_text(encoding="utf-8"))
@@ -308,6 +351,60 @@ def caps_table() -> str:
     return caps_markdown(notes)
 
 
+def backends_sentence() -> str:
+    """The committed agreement of the compiled and numpy back-ends (``results/backends.json``,
+    written by ``lunge-ocp check-backends``)."""
+    d = json.loads((RESULTS / "backends.json").read_text(encoding="utf-8"))
+    parts = d["samplings"]
+    first = parts[0]
+    bases = [b.removesuffix(".yaml").replace("run", "") for b in first["bases"]]
+    spreads = " and ".join(f"{p['spread']:g}" for p in parts if p["spread"])
+    worst = max(((p, out, x) for p in parts for out, x in p["max_rel_diff_of_value"].items()),
+                key=lambda item: item[2])
+    where = ("over the whole ranges" if not worst[0]["spread"]
+             else f"within a factor {worst[0]['spread']:g}")
+    labels = d["label_mismatches"] or "no"
+    return (f"`lunge-ocp check-backends --samples {first['samples']} --seed {first['seed']}` "
+            f"(`results/backends.json`) draws {d['runs']:,} runs around runs "
+            f"{', '.join(bases[:-1])} and {bases[-1]} — every batched input over its whole "
+            "documented range (the schema's bounds, extremes included), then within a factor "
+            f"{spreads} of the paper's values — and measures a largest difference of "
+            f"{d['max_rel_diff']:.1e} and {labels} label difference. Relative to the value "
+            f"itself the largest is {worst[2]:.1e} (`{worst[1]}`, in the sampling {where}).")
+
+
+def _shown(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return "null" if value is None else str(value).lower()
+    if isinstance(value, float | int):
+        return f"{value:,.0f}" if abs(value) >= 100 else f"{value:.4g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_shown(x) for x in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_shown(x)}" for k, x in value.items()) + "}"
+    return str(value)
+
+
+def fin_derivation_table() -> str:
+    """Every input the species layer derives for a 20 m fin whale, with its formula and
+    source (the loader's own ``whale.derived``), beside the paper's whale's value."""
+    from lunge_ocp.core.nested_mappings import get_by_path
+    from lunge_ocp.ocp.declaration import load_ocp_problem
+
+    path = ROOT / "problems" / "ocp" / "min_energy_shove.yaml"
+    derived = load_ocp_problem(path, ["whale.species=fin", "whale.length_m=20"]).resolved()
+    paper = load_ocp_problem(path).resolved()
+    rows = ["| input | fin 20 m | the paper's whale | how | source |", "|---|---|---|---|---|"]
+    for key, e in derived["whale"]["derived"].items():
+        if key == "length_check":
+            continue
+        ref = get_by_path(paper, key, None) if key.count(".") else None
+        rows.append(f"| `{key}` | {_cell(_shown(e.get('value')))} | "
+                    f"{_cell(_shown(ref)) if ref is not None else '–'} | "
+                    f"{_cell(e.get('formula'))} | {_cell(e.get('source'))} |")
+    return "\n".join(rows)
+
+
 def _float(value) -> str:
     return f"{value:.3f}" if isinstance(value, int | float) else ""
 
@@ -397,11 +494,14 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
         "reproduce-headline": reproduce_headline,
         "reproduce-table": reproduce_table,
     },
-    "docs/capabilities/optimal-lunges.md": {"ocp-terms": registry_markdown, "ocp-table": ocp_table},
+    "docs/capabilities/optimal-lunges.md": {"ocp-terms": registry_markdown, "ocp-table": ocp_table,
+                                            "ocp-findings": ocp_findings},
     "docs/capabilities/sensitivity.md": {"sweeps-table": sweeps_table,
-                                         "batch-rate": batch_rate},
+                                         "batch-rate": batch_rate,
+                                         "backends": backends_sentence},
     "docs/capabilities/species.md": {"length-table": length_table_markdown,
-                                     "scaling-table": scaling_table},
+                                     "scaling-table": scaling_table,
+                                     "fin-derivation": fin_derivation_table},
     "docs/capabilities/tag-records.md": {
         "tags-headline": tags_headline,
         "tags-columns": _tags_csv_columns,

@@ -27,6 +27,9 @@ run species-scaling problems/sweeps/species_scaling.yaml --out results/sweeps/sp
 run fit-records problems/tags/blue_whale_fit.yaml problems/tags/blue_whale_lunges.csv \
   --compare-optimal --out results/tags --overwrite
 run fit-report results/tags --time-scales 0.531,0.64,0.749,0.9,1.1
+# The compiled and numpy back-ends against each other (results/backends.json).
+echo "+ lunge-ocp check-backends --samples 20000 --seed 1 > results/backends.json" >&2
+lunge-ocp check-backends --samples 20000 --seed 1 --quiet > results/backends.json
 # Timings of this machine (results/bench.json; the docs' benchmark tables are read from it).
 echo "+ lunge-ocp bench --baseline --fits-lunges 0 > results/bench.json" >&2
 lunge-ocp bench --baseline --fits-lunges 0 > results/bench.json

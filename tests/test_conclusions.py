@@ -99,3 +99,37 @@ def test_multiplier_derivative_of_a_bound_entry_matches_re_solves():
     assert abs(d) > 1000
     assert d == pytest.approx((J[1] - J[0]) / 0.02, rel=0.02)
     assert np.isfinite(sens["objective_J"])
+
+
+def test_first_pulse_is_the_first_peak_and_the_minimum_after_it():
+    """The free force's first act, as ``REPORT.md`` states it (not a typed "about 0.1 s")."""
+    from lunge_ocp.commands.ocp_report import _first_pulse
+
+    t = np.linspace(0.0, 1.0, 101)
+    force = np.where(t <= 0.07, t / 0.07 * 11e3,
+                     np.where(t <= 0.14, 11e3 - (t - 0.07) / 0.07 * 10e3, 1e3 + (t - 0.14) * 5e3))
+    table = {"t_s": np.concatenate([[-0.5], t]), "phase": np.concatenate([[1], np.full(101, 2)]),
+             "F_BC_N": np.concatenate([[50e3], force])}  # a larger force before opening: ignored
+
+    class Solution:
+        pass
+
+    sol = Solution()
+    sol.table = table
+    pulse = _first_pulse(sol)
+    assert pulse["fo_pulse_peak_t"] == pytest.approx(0.07)
+    assert pulse["fo_pulse_peak_kN"] == pytest.approx(11.0)
+    assert pulse["fo_pulse_end"] == pytest.approx(0.14)
+
+
+def test_report_json_holds_every_number_the_report_names():
+    """A page that quotes the committed report reads ``report.json``'s ``values``; every
+    numeric field of the template must be there."""
+    import json
+    import re
+
+    template = (ROOT / "src" / "lunge_ocp" / "commands" / "report_template.md").read_text()
+    numeric = set(re.findall(r"\{(\w+):[^}]*[dfegs%]\}", template)) - {"tolerances"}
+    values = json.loads((ROOT / "results" / "ocp" / "report.json").read_text())["values"]
+    missing = sorted(k for k in numeric if k not in values)
+    assert not missing, missing

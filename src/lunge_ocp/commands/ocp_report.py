@@ -387,6 +387,23 @@ def _early_push(sol: Any) -> dict[str, float]:
                 500.0, tb["Mw_kg"][early], tb["t_s"][early]))}
 
 
+def _first_pulse(sol: Any) -> dict[str, float]:
+    """The free force's first act: its first peak after opening and the first minimum after
+    it (where the pulse on the buffer is over), on the solution's table."""
+    tb = sol.table
+    eng = np.nonzero(tb["phase"] == 2)[0]
+    f, t = tb["F_BC_N"][eng], tb["t_s"][eng]
+    rise = np.nonzero(np.diff(f) < 0)[0]  # the first fall ends the rise: the first peak
+    if not rise.size:
+        return {"fo_pulse_peak_kN": float("nan"), "fo_pulse_peak_t": float("nan"),
+                "fo_pulse_end": float("nan")}
+    k = int(rise[0])
+    after = np.nonzero(np.diff(f[k:]) > 0)[0]  # the first rise after it: the first minimum
+    end = k + int(after[0]) if after.size else len(f) - 1
+    return {"fo_pulse_peak_kN": float(f[k]) / 1000, "fo_pulse_peak_t": float(t[k]),
+            "fo_pulse_end": float(t[end])}
+
+
 #: The study's row of min_energy_force on an ungraded (equal-interval) mesh.
 EQUAL_MESH_ROW = "buffer (file), 60 equal intervals"
 
@@ -639,17 +656,22 @@ def _write_report_into(problems_dir: Path, out: Path, progress: bool,
     rrows = {k: _row_run(k, v) for k, v in runs.items()}
     brows = {k: _row_run(f"{k}, {buffer:g} kg buffer", v) for k, v in buffered.items()}
     inflow = {k: _inflow_ratio(v) for k, v in runs.items()}
-    write_json(out / "report.json", {"problems": rows, "variants": vrows, "runs": rrows,
-                                     "runs_with_buffer": brows, "runs_inflow_ratio": inflow,
-                                     "headline_study": headline,
-                                     "plug_artefact": plug, "prescribed_1040": consistency,
-                                     "force_mesh_study": study, "species": species,
-                                     "fit_drag": sols["fit_drag"].free_parameters})
     values = _values(sols, rows, vrows, rrows, variants, plug, consistency)
     values["force_mesh_study"] = _checks_table(study)
     values.update(_species_values(species))
     values.update(_headline_values(headline))
     values.update(_fairness_values(sols, rows, vrows, rrows, brows, variants, inflow, buffer))
+    # Every number REPORT.md names is in report.json too ("values"), so that a page quoting
+    # the report reads it from there instead of typing it.
+    numbers = {k: v for k, v in values.items()
+               if isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)}
+    write_json(out / "report.json", {"problems": rows, "variants": vrows, "runs": rrows,
+                                     "runs_with_buffer": brows, "runs_inflow_ratio": inflow,
+                                     "headline_study": headline,
+                                     "plug_artefact": plug, "prescribed_1040": consistency,
+                                     "force_mesh_study": study, "species": species,
+                                     "fit_drag": sols["fit_drag"].free_parameters,
+                                     "values": {k: float(v) for k, v in numbers.items()}})
     text = TEMPLATE.read_text(encoding="utf-8").format(**values)
     (out / "REPORT.md").write_text(text, encoding="utf-8")
     return (all(r["status"] == "converged" for r in species)
@@ -779,6 +801,7 @@ def _values(sols: dict[str, Any], rows: dict[str, Any], vrows: dict[str, Any],
         "nr_status": v["force_no_rate_limit"]["status"], "nr_J": v["force_no_rate_limit"]["J"],
         "nr_why": v["force_no_rate_limit"]["why"] or "all checks passed",
         **_early_push(variants["force_no_buffer"]),
+        **_first_pulse(sols["min_energy_force"]),
         "nb_status": v["force_no_buffer"]["status"], "nb_J": v["force_no_buffer"]["J"],
         "nb_why": v["force_no_buffer"]["why"] or "all checks passed",
         "ns_status": v["force_no_buffer_steps"]["status"],

@@ -6,7 +6,7 @@ This module only *drives* it, in one of two ways:
 ``numpy``
     :func:`lunge_ocp.engine.simulate.integrate` on arrays of runs, in chunks of
     :data:`NUMPY_CHUNK` runs (bounding memory; numpy's per-call overhead, not
-    the cache, limits it: ~7,000–9,000 lunges/s on one core here).  Needs nothing.
+    the cache, limits it).  Needs nothing.
 
 ``compiled``
     The same step traced once with :data:`lunge_ocp.core.ops.CASADI` into an SX
@@ -20,7 +20,10 @@ This module only *drives* it, in one of two ways:
     once per model structure; the shared library is cached on disk (keyed by
     a hash of its source, flags and CPU) and loaded with :mod:`ctypes`, whose
     calls release the GIL, so one thread per core advances its own blocks of
-    runs (:mod:`.kernel`).  ~145,000 lunges/s per core here (run 1040, ``dt = 0.01 s``).
+    runs (:mod:`.kernel`).
+
+The rates of both on this machine are ``lunge-ocp bench``'s ``batch`` rows (the committed
+``results/bench.json``, on the documentation's benchmarks page).
 
 Both agree with :func:`lunge_ocp.forward.api.simulate`: numpy bit for bit, the C code
 to rounding (it is compiled without ``-ffast-math`` and with
