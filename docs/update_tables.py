@@ -405,6 +405,24 @@ def fin_derivation_table() -> str:
     return "\n".join(rows)
 
 
+def kdp_ranges() -> str:
+    """How each run of the committed ``kdp_range`` sweep ends, as contiguous ranges of its
+    one input (``results/sweeps/kdp_range/results.csv``)."""
+    with (RESULTS / "sweeps" / "kdp_range" / "results.csv").open(encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    name = next(k for k in rows[0] if k not in ("run", "termination") and "." in k)
+    rows.sort(key=lambda r: float(r[name]))
+    spans: list[list] = []
+    for r in rows:
+        if spans and spans[-1][0] == r["termination"]:
+            spans[-1][2] = float(r[name])
+        else:
+            spans.append([r["termination"], float(r[name]), float(r[name])])
+    parts = [f"`{label}` for {lo:.3g}–{hi:.3g}" for label, lo, hi in spans]
+    return (f"`kdp_range` ({len(rows)} runs, `results/sweeps/kdp_range/results.csv`), "
+            f"`{name}` against how the run ends: " + ", ".join(parts) + ".")
+
+
 def _float(value) -> str:
     return f"{value:.3f}" if isinstance(value, int | float) else ""
 
@@ -498,7 +516,8 @@ BLOCKS: dict[str, dict[str, Callable[[], str]]] = {
                                             "ocp-findings": ocp_findings},
     "docs/capabilities/sensitivity.md": {"sweeps-table": sweeps_table,
                                          "batch-rate": batch_rate,
-                                         "backends": backends_sentence},
+                                         "backends": backends_sentence,
+                                         "kdp-ranges": kdp_ranges},
     "docs/capabilities/species.md": {"length-table": length_table_markdown,
                                      "scaling-table": scaling_table,
                                      "fin-derivation": fin_derivation_table},

@@ -13,8 +13,11 @@ from lunge_ocp.physics.model import overdraining_thresholds
 from conftest import run
 
 
-def test_run0203_pre_engulfment_energies():
-    s = run("run0203").summary()
+@pytest.mark.parametrize("displacement", ["new", "old"])
+def test_run0203_pre_engulfment_energies(displacement):
+    """Both readings of the works' displacement (``numerics.work_displacement``; the model
+    page says both give run 0203 within 1 %)."""
+    s = run("run0203", f"numerics.work_displacement={displacement}").summary()
     assert s["termination"] == "end_time"
     assert s["t_end_s"] == pytest.approx(10.0, abs=1e-9)
     assert s["work_J"]["thrust"] == pytest.approx(196_830, rel=0.01)
