@@ -26,7 +26,7 @@ run species-scaling problems/sweeps/species_scaling.yaml --out results/sweeps/sp
 # (--compare-optimal), and results/tags/REPORT.md with the fit profiled over fixed τ.
 run fit-records problems/tags/blue_whale_fit.yaml problems/tags/blue_whale_lunges.csv \
   --compare-optimal --out results/tags --overwrite
-run fit-report results/tags --time-scales 0.531,0.64,0.749,0.9,1.1
+run fit-report results/tags --time-scales 0.45,0.531,0.64,0.749,0.9,1.1
 # The compiled and numpy back-ends against each other (results/backends.json).
 echo "+ lunge-ocp check-backends --samples 20000 --seed 1 > results/backends.json" >&2
 lunge-ocp check-backends --samples 20000 --seed 1 --quiet > results/backends.json

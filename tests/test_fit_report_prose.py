@@ -198,3 +198,29 @@ def test_the_starts_line_counts_the_lunges_one_start_reached(folder: Path):
                 if x.startswith("- **Starts**"))
     assert (f"in {len(ok) - one} of {len(ok)} converged lunges and from one start only in "
             f"{one}," in line)
+
+
+def test_the_profile_outside_the_box_says_whether_the_bound_censors_a_better_fit(
+        folder: Path, monkeypatch):
+    """A held τ outside the free τ's box is set against the row at the nearer bound: the
+    median RMS, the failures by status and, lunge by lunge, how many fit better outside (a
+    made-up profile: the counts follow its rows, not a typed verdict)."""
+    from lunge_ocp.commands import fit_report
+
+    lo = fit_report.read_fit_folder(folder).summary["parameters"]["mouth.time_scale"]["bounds"][0]
+
+    def lunges(rms: list[float | None]) -> list[dict]:
+        return [{"lunge": f"x/{i}", "status": "converged" if r is not None else "infeasible",
+                 "rms_m_s": r} for i, r in enumerate(rms)]
+
+    rows = [{"time_scale": 0.45, "t_close_s": 2.64, "lunges": 4, "converged": 3,
+             "status_counts": {"converged": 3, "infeasible": 1}, "median_rms_m_s": 0.040,
+             "ids": lunges([0.01, 0.05, 0.06, None])},
+            {"time_scale": lo, "t_close_s": 3.12, "lunges": 4, "converged": 4,
+             "status_counts": {"converged": 4}, "median_rms_m_s": 0.033,
+             "ids": lunges([0.02, 0.03, 0.04, 0.03])}]
+    monkeypatch.setattr(fit_report, "time_scale_profile", lambda *a, **k: rows)
+    text = write_report(folder, time_scales=(0.45, lo)).read_text(encoding="utf-8")
+    assert (f"at τ = 0.45 (closure 2.64 s), 3 of 4 converge (1 `infeasible`), median RMS "
+            f"0.040 m/s against 0.033 m/s at the bound τ = {lo:g}; of the 3 lunges converged "
+            "at both, 1 have a lower RMS there") in text

@@ -198,13 +198,22 @@ def time_scale_profile(summary: dict[str, Any], time_scales: Sequence[float], ev
         run = fit_records(summary["problem_file"], summary["records"], sets, ids, executor,
                           forecast=False)
         s = run.summary()
+        fitted = {m.lunge: m for m in run.fits[run.setup.model]}
         out.append({"time_scale": float(tau), "t_close_s": run.setup.t_close_s,
                     "lunges": len(ids), "converged": s["status_counts"]["converged"],
+                    "status_counts": dict(s["status_counts"]),
                     "median_rms_m_s": s["rms_m_s"].get("median"),
                     "medians": {path: st.get("median") for path, st in s["parameters"].items()
                                 if path != TIME_SCALE_PATH},
-                    "ids": [{"lunge": i} for i in ids]})
+                    "ids": [_profile_lunge(i, fitted.get(i)) for i in ids]})
     return out
+
+
+def _profile_lunge(lunge: str, fit: Any) -> dict[str, Any]:
+    """One lunge of a profile row: its status and in-sample RMS at that τ."""
+    scheme = None if fit is None else fit.in_sample
+    return {"lunge": lunge, "status": "failed" if fit is None else fit.status,
+            "rms_m_s": None if scheme is None else scheme.rms_m_s}
 
 
 def write_report(folder: str | Path, time_scales: Sequence[float] = (),
@@ -745,8 +754,10 @@ def _parameter_table(s: dict[str, Any], free: list[str], paper: dict[str, Any]
     corr = s.get("parameter_correlation_across_lunges")
     if corr:
         lines += ["", "Correlation of the estimates across lunges: " + "; ".join(
-            f"{free[i]} / {free[j]} {corr[i][j]:+.2f}" for i in range(len(free))
-            for j in range(i + 1, len(free))) + "."]
+            f"{free[i]} / {free[j]} "
+            + (f"{corr[i][j]:+.2f}" if corr[i][j] is not None
+               else "– (one is equal on every lunge)")
+            for i in range(len(free)) for j in range(i + 1, len(free))) + "."]
     return lines
 
 
@@ -790,8 +801,51 @@ def _identifiability(s: dict[str, Any], free: list[str], profile: list[dict[str,
                            for p in failed) if failed else "")
             + ". Each RMS is over that τ's own window (opening to its closure): a shorter "
             "window leaves out the end of the deceleration, so a lower RMS at a shorter τ "
-            "is not by itself a better account of the whole lunge.")
+            "is not by itself a better account of the whole lunge."
+            + _beyond_bounds(s, profile))
     return text
+
+
+def _beyond_bounds(s: dict[str, Any], profile: list[dict[str, Any]]) -> str:
+    """What the profile finds outside a free τ's box: is the estimate censored by a bound?
+
+    For each held τ outside the box, against the profile's row at the nearer bound (when
+    the profile has one): the median RMS, and of the lunges converged at both how many fit
+    better outside (a bound that censors a better fit shows as most of them)."""
+    box = (s.get("parameters", {}).get(TIME_SCALE_PATH) or {}).get("bounds")
+    if not box:
+        return ""
+    lo, hi = (float(b) for b in box)
+    at = {p["time_scale"]: p for p in profile}
+    parts = []
+    for p in profile:
+        tau = p["time_scale"]
+        if lo * (1 - 1e-6) <= tau <= hi * (1 + 1e-6):
+            continue
+        bound = lo if tau < lo else hi
+        ref = next((q for t, q in at.items() if abs(t - bound) <= 1e-3 * bound), None)
+        fails = {k: v for k, v in p.get("status_counts", {}).items() if k != "converged" and v}
+        text = (f"at τ = {tau:g} (closure {p['t_close_s']:.2f} s), {p['converged']} of "
+                f"{p['lunges']} converge" + (" (" + ", ".join(f"{v} `{k}`" for k, v in
+                                                            sorted(fails.items())) + ")"
+                                             if fails else ""))
+        if p["median_rms_m_s"] is not None:
+            text += f", median RMS {p['median_rms_m_s']:.3f} m/s"
+        if ref is not None and ref["median_rms_m_s"] is not None:
+            text += f" against {ref['median_rms_m_s']:.3f} m/s at the bound τ = {bound:g}"
+            mine = {r["lunge"]: r for r in p.get("ids", [])}
+            both = [(mine[r["lunge"]]["rms_m_s"], r["rms_m_s"]) for r in ref.get("ids", [])
+                    if r.get("status") == "converged" and r["lunge"] in mine
+                    and mine[r["lunge"]].get("status") == "converged"]
+            if both:
+                better = sum(a < b for a, b in both)
+                text += (f"; of the {len(both)} lunges converged at both, {better} have a "
+                         "lower RMS there (over their own window) than at the bound")
+        parts.append(text)
+    if not parts:
+        return ""
+    return (f" Outside τ's box ({lo:g}–{hi:g}, the range the per-lunge fits search): "
+            + "; ".join(parts) + ".")
 
 
 def _tradeoff(s: dict[str, Any], free: list[str]) -> str:
@@ -800,7 +854,9 @@ def _tradeoff(s: dict[str, Any], free: list[str]) -> str:
     if not corr or len(free) < 2:
         return ""
     pairs = [(abs(corr[i][j]), corr[i][j], free[i], free[j]) for i in range(len(free))
-             for j in range(i + 1, len(free))]
+             for j in range(i + 1, len(free)) if corr[i][j] is not None]
+    if not pairs:
+        return ""
     _a, r, p, q = max(pairs)
     return (f"The estimates most correlated across lunges are `{p}` and `{q}` "
             f"({r:+.2f}: they {'trade off' if r < 0 else 'move together'}). ")

@@ -265,7 +265,11 @@ class FitRun:
         corr = None
         if len(ok) > 2 and self.setup.n_params > 1:
             m = np.array([[r[p] for p in self.setup.free] for r in ok], float)
-            corr = np.corrcoef(m.T).tolist()
+            # A parameter equal on every lunge (held, or on one bound everywhere) has no
+            # correlation: None, not NaN and numpy's warning.
+            with np.errstate(invalid="ignore", divide="ignore"):
+                c = np.corrcoef(m.T)
+            corr = [[float(x) if np.isfinite(x) else None for x in row] for row in c]
         models = {}
         for s in self.setups:
             fits = self.fits[s.model]
