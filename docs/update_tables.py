@@ -363,13 +363,14 @@ def backends_sentence() -> str:
                 key=lambda item: item[2])
     where = ("over the whole ranges" if not worst[0]["spread"]
              else f"within a factor {worst[0]['spread']:g}")
-    labels = d["label_mismatches"] or "no"
+    n = d["label_mismatches"]
+    labels = "no label difference" if not n else f"{n} label difference{'s' * (n != 1)}"
     return (f"`lunge-ocp check-backends --samples {first['samples']} --seed {first['seed']}` "
             f"(`results/backends.json`) draws {d['runs']:,} runs around runs "
             f"{', '.join(bases[:-1])} and {bases[-1]} — every batched input over its whole "
             "documented range (the schema's bounds, extremes included), then within a factor "
             f"{spreads} of the paper's values — and measures a largest difference of "
-            f"{d['max_rel_diff']:.1e} and {labels} label difference. Relative to the value "
+            f"{d['max_rel_diff']:.1e} and {labels}. Relative to the value "
             f"itself the largest is {worst[2]:.1e} (`{worst[1]}`, in the sampling {where}).")
 
 

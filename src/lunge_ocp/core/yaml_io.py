@@ -44,7 +44,6 @@ __all__ = [
 ]
 
 
-
 class YamlInputError(ValueError):
     """YAML text that cannot be used.
 
