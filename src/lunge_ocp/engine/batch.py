@@ -143,8 +143,10 @@ def _batch_params(base: BLFmParameters, values: Mapping[str, Any], n: int) -> BL
         )
     changes = {}
     for name in BATCH_FIELDS:
-        v = values.get(name, getattr(base, name))
-        changes[name] = np.broadcast_to(np.asarray(v, float), (n,)).astype(float, copy=True)
+        if name in values:  # the caller's values: copied, so that a batch never aliases them
+            changes[name] = np.broadcast_to(np.asarray(values[name], float), (n,)).copy()
+        else:  # the base's one value: a read-only view, no copy per run
+            changes[name] = np.broadcast_to(np.asarray(getattr(base, name), float), (n,))
     return base.with_values(**changes)
 
 

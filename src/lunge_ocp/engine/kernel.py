@@ -346,7 +346,8 @@ class CompiledKernel:
             fn = self.plain().fn
             if run_all():
                 raise RuntimeError("the compiled batch kernel failed")
-        return {name: X[j, :n].copy() for j, name in enumerate(STATE_NAMES)}
+        # Views of X (this call's own array, no one else's): no copy per entry.
+        return {name: X[j, :n] for j, name in enumerate(STATE_NAMES)}
 
     def record(self, p: BLFmParameters, n: int, threads: int = 1, U: np.ndarray | None = None
                ) -> tuple[dict[str, np.ndarray], np.ndarray]:

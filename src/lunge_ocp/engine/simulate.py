@@ -99,17 +99,16 @@ def initial_state(p: BLFmParameters, n: int) -> StepState:
         Arrays of shape ``(n,)``; the buffer is in ``Mw`` only when the run starts
         at mouth opening (a whole lunge captures it when the mouth opens).
     """
-    ones = np.ones(n)
-    zeros = np.zeros(n)
-    vc0 = np.broadcast_to(np.asarray(p.Vc0, float), (n,)) * ones
-    buffer = np.broadcast_to(np.asarray(p.buffer_mass, float), (n,)) * ones
-    mw0 = zeros if p.pre_duration > 0 else buffer
-    return StepState(
-        k=zeros.copy(), Vc=vc0, Vw=zeros.copy(), Xc=zeros.copy(), Xw=zeros.copy(),
-        Mw=mw0, Mw_max=mw0.copy(), W_thrust=zeros.copy(), W_sd=zeros.copy(), W_ed=zeros.copy(),
-        S_post=zeros.copy(), L_tmax=zeros.copy(), R_prev=zeros.copy(), L_ventral=zeros.copy(),
-        stage=ones * (1 if p.pre_duration > 0 else 2), status=zeros.copy(),
-    )  # fmt: skip
+    # One zeroed block, a row per entry (each its own writable array): a batch of 10⁵ runs
+    # pays one allocation instead of sixteen arrays filled one by one.
+    block = np.zeros((len(STATE_NAMES), n))
+    s = dict(zip(STATE_NAMES, block))
+    s["Vc"][:] = np.asarray(p.Vc0, float)
+    if not p.pre_duration > 0:
+        s["Mw"][:] = np.asarray(p.buffer_mass, float)
+        s["Mw_max"][:] = s["Mw"]
+    s["stage"][:] = 1 if p.pre_duration > 0 else 2
+    return StepState(**s)
 
 
 def euler_cromer_step(
