@@ -3,9 +3,9 @@
 A problem file states one run.  ``extends: base.yaml`` (a path relative to
 the file) or ``extends: potvin2009`` (a named set, :mod:`.parameter_sets`)
 inherits everything from another file: mappings merge key by key, anything
-else (numbers, lists) is replaced.  A chain is at most :data:`~lunge_ocp.core.limits.MAX_EXTENDS`
-(16) files long.  Every field has its unit in its name and a
-range (the sections are :mod:`.schema`'s, re-exported here with their reference
+else (numbers, lists) is replaced.  A chain is at most
+:data:`~lunge_ocp.core.limits.MAX_EXTENDS` files long.  Every field has its unit in
+its name and a range (the sections are :mod:`.schema`'s, re-exported here with their reference
 tables); the schema holds no whale: every number that describes a whale or a
 run of the paper is required and comes from a problem file (the paper's fin
 whale is ``problems/potvin2009/base.yaml``).  The defaults left are neutral
@@ -89,10 +89,6 @@ __all__ = [
 # --------------------------------------------------------------------------
 # Loading
 # --------------------------------------------------------------------------
-
-#: The longest ``extends`` chain read (a file, its parent, ...): the shipped chains are two
-#: files long; the cap bounds the work a hostile chain can cause.
-
 
 def _read_yaml(path: Path, shown: str) -> dict[str, Any]:
     # The inputs layer's one opener: a FIFO, a device or a folder is refused by name.
