@@ -202,7 +202,8 @@ def ocp_findings() -> str:
     thrust = "no thrust" if v["sh_thrust"] == 0 else f"thrust work {_kj(v['sh_thrust'])}"
     out = [
         f"- **Shove gain** (`min_energy_shove`, {problems['min_energy_shove']['status']}): "
-        f"bang–bang, κ at its {v['kappa_max']:.2f} s⁻² bound from {v['kappa_on']:.2f} s to "
+        f"on one of κ's bounds over {v['sh_on_bounds']:.0%} of the engulfment time, at its "
+        f"{v['kappa_max']:.2f} s⁻² upper bound from {v['kappa_on']:.2f} s to "
         f"{v['kappa_off']:.2f} s, {thrust}: {_kj(v['sh_J'])} of thrust + engulfment work "
         f"against run 1040's {_kj(v['r40_J'])}; with the re-acceleration work charged, "
         f"{_kj(v['sh_total'])} against {_kj(v['r40_total'])}.",

@@ -457,3 +457,16 @@ def test_the_mesh_check_built_ahead_gives_the_serial_numbers(monkeypatch):
     monkeypatch.setattr(fine_mesh, "_child", broken)
     assert _mesh_numbers(solve_ocp(problem, parallel=True).mesh) == serial
     assert seen == [(False, "RuntimeError: broken on purpose")]
+
+
+def test_the_shove_optimum_is_bang_bang_and_the_free_force_is_not():
+    """The report calls the shove gain's optimum bang–bang and says on how much of the lunge
+    it sits on a bound: the gain enters the Hamiltonian linearly (no singular arc here), so
+    the optimum is on a bound but for the interval where it switches; the rate-limited free
+    force is a smooth push, which the same measure does not call bang–bang."""
+    from lunge_ocp.commands.ocp_report import _on_bounds_share
+
+    shove = solve_ocp(load_ocp_problem(OCP / "min_energy_shove.yaml"), checks=False)
+    force = solve_ocp(load_ocp_problem(OCP / "min_energy_force.yaml"), checks=False)
+    assert _on_bounds_share(shove) >= 0.95
+    assert _on_bounds_share(force) < 0.8

@@ -736,6 +736,25 @@ def _wall_steps(sol: Any) -> tuple[np.ndarray, np.ndarray]:
     return values, edges
 
 
+#: How close to a bound a control counts as on it (relative to the bound's span).
+ON_BOUND_REL = 1e-3
+
+
+def _on_bounds_share(sol: Any) -> float:
+    """The share of the engulfment time over which the wall control sits on one of its
+    phase's bounds (within :data:`ON_BOUND_REL` of its span): 1 for a bang–bang control."""
+    bounds = sol.transcription.wall_limits.control.bounds
+    on = total = 0.0
+    for phase in ("opening", "closing"):
+        lo, hi = getattr(bounds, phase)
+        u = np.asarray(sol.intervals[phase][3], float)
+        h = np.diff(sol.edges(phase))
+        tol = ON_BOUND_REL * max(hi - lo, 1e-12)
+        on += float(np.sum(h[(np.abs(u - lo) <= tol) | (np.abs(u - hi) <= tol)]))
+        total += float(np.sum(h))
+    return on / total if total else float("nan")
+
+
 def _values(sols: dict[str, Any], rows: dict[str, Any], vrows: dict[str, Any],
             rrows: dict[str, Any], variants: dict[str, Any], plug: dict[str, Any],
             consistency: dict[str, float]) -> dict[str, Any]:
@@ -782,6 +801,7 @@ def _values(sols: dict[str, Any], rows: dict[str, Any], vrows: dict[str, Any],
         "sh_status": sh["status"], "fo_status": fo["status"], "fl_status": fl["status"],
         "kappa_max": float(kappa.max()), "kappa_on": float(edges[on[0]]),
         "kappa_off": float(edges[on[-1] + 1]), "sh_thrust": sh["thrust"],
+        "sh_on_bounds": _on_bounds_share(sols["min_energy_shove"]),
         "sh_plug": sh["plug_s"], "r40_plug": r40["plug_s"],
         "fo_Fmax": fo["F_BC_max"] / 1000, "fo_on": float(fedges[f_on[0]]) if f_on.size else 0.0,
         "fo_off": float(fedges[f_on[-1] + 1]) if f_on.size else 0.0,
