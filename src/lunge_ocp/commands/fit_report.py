@@ -816,14 +816,13 @@ def _beyond_bounds(s: dict[str, Any], profile: list[dict[str, Any]]) -> str:
     if not box:
         return ""
     lo, hi = (float(b) for b in box)
-    at = {p["time_scale"]: p for p in profile}
     parts = []
     for p in profile:
         tau = p["time_scale"]
         if lo * (1 - 1e-6) <= tau <= hi * (1 + 1e-6):
             continue
         bound = lo if tau < lo else hi
-        ref = next((q for t, q in at.items() if abs(t - bound) <= 1e-3 * bound), None)
+        ref = next((q for q in profile if abs(q["time_scale"] - bound) <= 1e-3 * bound), None)
         fails = {k: v for k, v in p.get("status_counts", {}).items() if k != "converged" and v}
         text = (f"at τ = {tau:g} (closure {p['t_close_s']:.2f} s), {p['converged']} of "
                 f"{p['lunges']} converge" + (" (" + ", ".join(f"{v} `{k}`" for k, v in
