@@ -22,9 +22,10 @@ from pathlib import Path
 import yaml
 
 from lunge_ocp.commands.cli import build_parser, schema_models
+from lunge_ocp.commands.ocp_report import EQUAL_MESH_ROW
 from lunge_ocp.core.limits import MAX_SWEEP_RUNS, caps_markdown, collocation_points
 from lunge_ocp.inputs.schema import parameter_paths_markdown, schema_markdown
-from lunge_ocp.inputs.species import length_table_markdown
+from lunge_ocp.inputs.species import explain_markdown, length_table_markdown
 from lunge_ocp.ocp.terms import registry_markdown
 from lunge_ocp.physics.forces import drag_area_law_table, wall_law_table
 
@@ -197,8 +198,8 @@ def ocp_findings() -> str:
     report = json.loads((RESULTS / "ocp" / "report.json").read_text(encoding="utf-8"))
     v, problems, variants = report["values"], report["problems"], report["variants"]
     study = report["force_mesh_study"]
-    graded = [r for r in study if "equal" not in r["name"]]
-    equal = [r for r in study if "equal" in r["name"]]
+    graded = [r for r in study if r["name"] != EQUAL_MESH_ROW]
+    equal = [r for r in study if r["name"] == EQUAL_MESH_ROW]
     thrust = "no thrust" if v["sh_thrust"] == 0 else f"thrust work {_kj(v['sh_thrust'])}"
     out = [
         f"- **Shove gain** (`min_energy_shove`, {problems['min_energy_shove']['status']}): "
@@ -375,36 +376,17 @@ def backends_sentence() -> str:
             f"itself the largest is {worst[2]:.1e} (`{worst[1]}`, in the sampling {where}).")
 
 
-def _shown(value) -> str:
-    if isinstance(value, bool) or value is None:
-        return "null" if value is None else str(value).lower()
-    if isinstance(value, float | int):
-        return f"{value:,.0f}" if abs(value) >= 100 else f"{value:.4g}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_shown(x) for x in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{k}: {_shown(x)}" for k, x in value.items()) + "}"
-    return str(value)
-
-
 def fin_derivation_table() -> str:
     """Every input the species layer derives for a 20 m fin whale, with its formula and
-    source (the loader's own ``whale.derived``), beside the paper's whale's value."""
-    from lunge_ocp.core.nested_mappings import get_by_path
+    source (the loader's own ``whale.derived``, as ``validate --explain`` shows it), beside
+    the paper's whale's value."""
     from lunge_ocp.ocp.declaration import load_ocp_problem
 
     path = ROOT / "problems" / "ocp" / "min_energy_shove.yaml"
     derived = load_ocp_problem(path, ["whale.species=fin", "whale.length_m=20"]).resolved()
-    paper = load_ocp_problem(path).resolved()
-    rows = ["| input | fin 20 m | the paper's whale | how | source |", "|---|---|---|---|---|"]
-    for key, e in derived["whale"]["derived"].items():
-        if key == "length_check":
-            continue
-        ref = get_by_path(paper, key, None) if key.count(".") else None
-        rows.append(f"| `{key}` | {_cell(_shown(e.get('value')))} | "
-                    f"{_cell(_shown(ref)) if ref is not None else '–'} | "
-                    f"{_cell(e.get('formula'))} | {_cell(e.get('source'))} |")
-    return "\n".join(rows)
+    table = explain_markdown(derived, load_ocp_problem(path).resolved())
+    return table.replace("| input | derived | reference |",
+                         "| input | fin 20 m | the paper's whale |", 1)
 
 
 def kdp_ranges() -> str:

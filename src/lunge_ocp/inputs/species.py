@@ -58,6 +58,7 @@ __all__ = [
     "capacity_check",
     "DERIVED_PATHS",
     "explain",
+    "explain_markdown",
     "whale_label",
     "length_table_markdown",
 ]
@@ -673,6 +674,34 @@ def explain(resolved: Mapping[str, Any]) -> list[str]:
         lines.append(f"  {path} = {_shown(e.get('value'))}\n      {e.get('formula')}\n"
                      f"      source: {e.get('source')}")
     return lines
+
+
+def explain_markdown(resolved: Mapping[str, Any], reference: Mapping[str, Any]) -> str:
+    """:func:`explain` as a Markdown table, each derived input beside ``reference``'s value
+    at the same path (the whale the species layer scales from; ``–`` where it has none).
+
+    Parameters
+    ----------
+    resolved : a resolved problem whose whale the species layer derived
+    reference : the resolved problem of the reference whale
+
+    Returns
+    -------
+    A markdown table: input, derived value, reference value, formula, source.
+    """
+    def cell(text: Any) -> str:
+        return str(text).replace("|", "\\|").replace("\n", " ")
+
+    derived = get_by_path(resolved, "whale.derived", {}) or {}
+    rows = ["| input | derived | reference | how | source |", "|---|---|---|---|---|"]
+    for path, e in derived.items():
+        if path == "length_check":
+            continue
+        ref = get_by_path(reference, path, None) if "." in path else None
+        rows.append(f"| `{path}` | {cell(_shown(e.get('value')))} | "
+                    f"{cell(_shown(ref)) if ref is not None else '–'} | "
+                    f"{cell(e.get('formula'))} | {cell(e.get('source'))} |")
+    return "\n".join(rows)
 
 
 def whale_label(problem: Any) -> str:
