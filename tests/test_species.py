@@ -405,3 +405,18 @@ def test_a_borrowed_mouth_open_fit_warns_outside_the_lengths_it_was_fitted_on(sp
         assert ("WARNING" in first) is warned
     if species in ("brydes", "sei"):  # their ranges reach below the shortest median
         assert borrows and lo < medians[0]
+
+
+def test_explain_markdown_has_a_row_per_derived_input_beside_the_reference():
+    """The species page's table: every derived input (the length check aside) with the
+    reference whale's value at the same path."""
+    from lunge_ocp.inputs.species import explain_markdown
+    from lunge_ocp.ocp.declaration import load_ocp_problem
+
+    path = Path(__file__).resolve().parents[1] / "problems" / "ocp" / "min_energy_shove.yaml"
+    derived = load_ocp_problem(path, ["whale.species=fin", "whale.length_m=20"]).resolved()
+    table = explain_markdown(derived, load_ocp_problem(path).resolved()).splitlines()
+    paths = [k for k in derived["whale"]["derived"] if k != "length_check"]
+    assert len(table) == 2 + len(paths)
+    mass = next(r for r in table if r.startswith("| `whale.mass_kg` |"))
+    assert mass.split(" | ")[2] == "50000"  # the paper's fin whale's mass
